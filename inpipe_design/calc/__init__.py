@@ -77,6 +77,7 @@ _EXPORTS: dict[str, str] = {
     "terminal_voltage": "motor",
     "OperatingPoint": "motor",
     "operating_point": "motor",
+    "operating_points": "motor",
     # pins
     "VON_MISES_SHEAR_FACTOR": "pins",
     "pin_shear_stress": "pins",
@@ -113,6 +114,12 @@ _EXPORTS: dict[str, str] = {
     "free_length_full_loops": "spring_design",
     "ExtensionSpringSizing": "spring_design",
     "size_extension_spring": "spring_design",
+    "size_extension_springs": "spring_design",
+    # spring_batch
+    "characterize_springs": "spring_batch",
+    # search
+    "BoundedMinimum": "search",
+    "minimize_bounded": "search",
     # steps
     "CalcStep": "steps",
     "fmt": "steps",

@@ -195,7 +195,7 @@ def frontal_area(pipe_radius, geometry: DragGeometry):
     g = geometry
     beta = arm_angle(pipe_radius, g.hinge_radius, g.arm_length, g.wheel_radius)
     axle_radius = g.hinge_radius + g.arm_length * np.sin(beta)
-    visible_arm = np.maximum(0.0, axle_radius - max(g.hinge_radius, g.body_diameter / 2.0))
+    visible_arm = np.maximum(0.0, axle_radius - np.maximum(g.hinge_radius, g.body_diameter / 2.0))
     body = np.pi * g.body_diameter**2 / 4.0
     return body + g.number_of_arms * (g.arm_width * visible_arm + g.wheel_width * 2.0 * g.wheel_radius)
 

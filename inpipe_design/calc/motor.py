@@ -15,7 +15,7 @@ Pure functions on SI floats; they broadcast over numpy arrays.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
 
@@ -29,6 +29,7 @@ __all__ = [
     "terminal_voltage",
     "OperatingPoint",
     "operating_point",
+    "operating_points",
 ]
 
 
@@ -297,9 +298,8 @@ class OperatingPoint:
         dict
             Field name (unit-suffixed) -> value.
         """
-        data = asdict(self)
-        data.pop("steps")
-        return data
+        # Field by field (asdict would deep-copy the calculation steps only to drop them); same values.
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name != "steps"}
 
 
 def operating_point(motor: GearMotor, *, traction_per_wheel: float, wheel_radius: float, robot_speed: float,
@@ -333,12 +333,61 @@ def operating_point(motor: GearMotor, *, traction_per_wheel: float, wheel_radius
     Kazeminasab et al., eq 4 (armature, di/dt = 0) and eq 5 (T_m = K_v i, gear ratio n); Fig. 6 (tau_i drives
     wheel i).
     """
+    values = _operating_values(motor, traction_per_wheel, wheel_radius, robot_speed)
+    return _operating_point_at(motor, traction_per_wheel, wheel_radius, robot_speed, driver_drop_offset,
+                               driver_drop_resistance, *(float(v) for v in values))
+
+
+def operating_points(motor: GearMotor, *, traction_per_wheel, wheel_radius, robot_speed, driver_drop_offset=0.0,
+                     driver_drop_resistance=0.0) -> list[OperatingPoint]:
+    """Operating points of one gear-motor at N design points (the batched :func:`operating_point`, eqs 4-5).
+
+    Parameters
+    ----------
+    motor : GearMotor
+        The gear-motor all points use.
+    traction_per_wheel : array_like
+        Traction f_s each wheel must give, one per point [N].
+    wheel_radius : float or array_like
+        Wheel radius R_w [m].
+    robot_speed : float or array_like
+        Robot speed v [m/s].
+    driver_drop_offset : float or array_like, optional
+        Constant part V_0 of the driver's bridge drop [V].
+    driver_drop_resistance : float or array_like, optional
+        Resistive part R_d of the driver's bridge drop [ohm].
+
+    Returns
+    -------
+    list of OperatingPoint
+        One per point, equal to :func:`operating_point` on that point's inputs.
+
+    References
+    ----------
+    Kazeminasab et al., eqs 4-5.
+    """
+    inputs = np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, dtype=float)) for v in (
+        traction_per_wheel, wheel_radius, robot_speed, driver_drop_offset, driver_drop_resistance)))
+    values = _operating_values(motor, inputs[0], inputs[1], inputs[2])
+    return [_operating_point_at(motor, *(float(v[k]) for v in inputs), *(float(v[k]) for v in values))
+            for k in range(inputs[0].size)]
+
+
+def _operating_values(motor: GearMotor, traction_per_wheel, wheel_radius, robot_speed):
+    """Wheel torque and speed, motor torque, current, shaft speed and terminal voltage (broadcasting)."""
     wheel_torque = traction_per_wheel * wheel_radius
     wheel_speed = robot_speed / wheel_radius
-    t_m = float(motor_torque_from_wheel(wheel_torque, motor.gear_ratio, motor.gear_efficiency))
-    i = float(motor_current(t_m, motor.torque_constant_N_m_per_A, motor.no_load_current_A))
-    w_m = float(motor_shaft_speed(robot_speed, wheel_radius, motor.gear_ratio))
-    v_m = float(terminal_voltage(i, w_m, motor.terminal_resistance_ohm, motor.back_emf_constant_V_s_per_rad))
+    t_m = motor_torque_from_wheel(wheel_torque, motor.gear_ratio, motor.gear_efficiency)
+    i = motor_current(t_m, motor.torque_constant_N_m_per_A, motor.no_load_current_A)
+    w_m = motor_shaft_speed(robot_speed, wheel_radius, motor.gear_ratio)
+    v_m = terminal_voltage(i, w_m, motor.terminal_resistance_ohm, motor.back_emf_constant_V_s_per_rad)
+    return wheel_torque, wheel_speed, t_m, i, w_m, v_m
+
+
+def _operating_point_at(motor: GearMotor, traction_per_wheel: float, wheel_radius: float, robot_speed: float,
+                        driver_drop_offset: float, driver_drop_resistance: float, wheel_torque: float,
+                        wheel_speed: float, t_m: float, i: float, w_m: float, v_m: float) -> OperatingPoint:
+    """One :class:`OperatingPoint` with its calculation steps from the values of :func:`_operating_values`."""
     drop = driver_drop_offset + driver_drop_resistance * i
     p_el = v_m * i
     p_shaft = t_m * w_m

@@ -21,6 +21,7 @@ not an exception). Pure functions on SI floats.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -43,6 +44,7 @@ __all__ = [
     "free_length_full_loops",
     "ExtensionSpringSizing",
     "size_extension_spring",
+    "size_extension_springs",
 ]
 
 
@@ -592,3 +594,68 @@ def size_extension_spring(*, stiffness: float, peak_force: float, material: Spri
         steps=steps,
         shortfall=shortfall,
     )
+
+
+def size_extension_springs(*, stiffness, peak_force, material: SpringWireMaterial, spring_index, allowable_fraction,
+                           wire_diameters: tuple[float, ...] = PREFERRED_WIRE_DIAMETERS_M
+                           ) -> list[ExtensionSpringSizing]:
+    """:func:`size_extension_spring` for N design points of one wire material (the batched spring sizing).
+
+    The wire choice, the smallest candidate within the body and hook allowables, is made for all points at once
+    on a (points x candidate wires) grid of stresses; each point's sizing is then completed by
+    :func:`size_extension_spring` on its chosen wire, so every field and calculation step is the scalar path's.
+
+    Parameters
+    ----------
+    stiffness : array_like
+        Spring rate K of each point [N/m].
+    peak_force : array_like
+        Peak spring force F of each point [N].
+    material : SpringWireMaterial
+        Wire material (strength fits, moduli, allowable fractions) of all points.
+    spring_index : float or array_like
+        Spring index C = D / d [-].
+    allowable_fraction : float or array_like
+        Allowable body shear stress as a fraction f of S_ut [-].
+    wire_diameters : tuple of float, optional
+        Candidate wire diameters [m]; default the preferred SI sizes (Norton).
+
+    Returns
+    -------
+    list of ExtensionSpringSizing
+        One per point, equal to :func:`size_extension_spring` on that point's inputs.
+
+    Raises
+    ------
+    ValueError
+        When no candidate diameter lies in the material's strength data range.
+
+    References
+    ----------
+    Shigley's Mechanical Engineering Design, 9th ed., secs 10-2, 10-3, 10-11 and Tables 10-4, 10-5, 10-7.
+    """
+    candidates = sorted(d for d in wire_diameters if material.covers(d))
+    if not candidates:
+        low, high = material.diameter_range
+        raise ValueError(f"no candidate wire diameter lies in the {low * 1e3:g}-{high * 1e3:g} mm range "
+                         f"of {material.name}")
+    k, force, index, fraction = np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, dtype=float)) for v in (
+        stiffness, peak_force, spring_index, allowable_fraction)))
+    wire = np.asarray(candidates, dtype=float)[None, :]
+    strength = np.asarray([material.tensile_strength(d) for d in candidates], dtype=float)[None, :]
+    mean = index[:, None] * wire
+    load = force[:, None]
+    meets = ((coil_shear_stress(load, mean, wire) <= fraction[:, None] * strength)
+             & (hook_bending_stress(load, mean, wire) <= material.end_bending_fraction * strength)
+             & (hook_torsion_stress(load, mean, wire) <= material.end_torsion_fraction * strength))
+    first = np.argmax(meets, axis=1)
+    sized = []
+    for j in range(k.size):
+        inputs = {"stiffness": float(k[j]), "peak_force": float(force[j]), "material": material,
+                  "spring_index": float(index[j]), "allowable_fraction": float(fraction[j])}
+        if meets[j, first[j]]:
+            one = size_extension_spring(**inputs, wire_diameters=(candidates[first[j]],))
+            sized.append(dataclasses.replace(one, candidates_tried=int(first[j]) + 1))
+        else:  # no wire qualifies: the scalar path reports the largest with its shortfall
+            sized.append(size_extension_spring(**inputs, wire_diameters=tuple(candidates)))
+    return sized

@@ -37,15 +37,15 @@ def traction_per_wheel(drag, mass, inclination, number_of_wheels, friction_coeff
     ----------
     drag : float or array_like
         Signed drag F_d [N]: positive when the water holds the robot back, negative when it pushes it along.
-    mass : float
+    mass : float or array_like
         Robot mass m [kg].
     inclination : float or array_like
         Pipe inclination eps [rad] (positive: the robot climbs).
-    number_of_wheels : int
-        Number of driven wheels n.
-    friction_coefficient : float
+    number_of_wheels : int or array_like
+        Number of driven wheels n [-].
+    friction_coefficient : float or array_like
         Static friction coefficient mu_s [-].
-    rolling_resistance_coefficient : float, optional
+    rolling_resistance_coefficient : float or array_like, optional
         Rolling resistance coefficient c_rr [-]; must be below ``friction_coefficient``.
     gravity : float, optional
         Acceleration of gravity g [m/s^2].
@@ -65,10 +65,13 @@ def traction_per_wheel(drag, mass, inclination, number_of_wheels, friction_coeff
     Kazeminasab et al., section III.A (each wheel gives 6 N, the 18 N CFD drag over three wheels) and
     eqs 6, 17 (F_N = f_s / mu_s).
     """
-    if not rolling_resistance_coefficient < friction_coefficient:
+    bad = ~(np.asarray(rolling_resistance_coefficient) < np.asarray(friction_coefficient))
+    if np.any(bad):
+        c_rr, mu = (float(np.broadcast_to(v, bad.shape)[bad][0]) if bad.ndim else float(v)
+                    for v in (rolling_resistance_coefficient, friction_coefficient))
         raise InfeasibleDesignError(
-            f"rolling resistance coefficient {rolling_resistance_coefficient:.4g} must be smaller than the "
-            f"friction coefficient {friction_coefficient:.4g}: the wheels could never out-pull their own resistance",
+            f"rolling resistance coefficient {c_rr:.4g} must be smaller than the "
+            f"friction coefficient {mu:.4g}: the wheels could never out-pull their own resistance",
             key="drag.rolling_resistance_coefficient",
         )
     weight = mass * gravity

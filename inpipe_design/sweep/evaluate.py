@@ -9,6 +9,7 @@ point never stops the sweep.
 from __future__ import annotations
 
 import fnmatch
+import logging
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -23,8 +24,11 @@ from inpipe_design.sweep.keys import ConfigLeaf, unit_suffix
 from inpipe_design.sweep.points import SweepPoint
 from inpipe_design.verify.margins import Margin, margin_column
 
+_log = logging.getLogger(__name__)
+
 __all__ = [
     "SweepContext",
+    "evaluate_batch",
     "input_column",
     "evaluate_point",
     "evaluate_chunk",
@@ -188,6 +192,65 @@ def evaluate_point(context: SweepContext, point: SweepPoint) -> dict[str, Any]:
     return row
 
 
+def _identity(context: SweepContext, point: SweepPoint) -> dict[str, Any]:
+    row: dict[str, Any] = {"point_index": point.index, "point_id": point.point_id,
+                           "grid_index": point.grid_index, "sample": point.sample}
+    for leaf in context.inputs:
+        row[input_column(leaf)] = point.inputs.get(leaf.key)
+    return row
+
+
+def _finish(context: SweepContext, row: dict[str, Any], done: dict[str, StepResult], error: str) -> dict[str, Any]:
+    margins = _record(context, done, row)
+    failed = [m.name for m in margins if not m.passed]
+    row["feasible"] = not error
+    row["passed"] = not error and not failed
+    row["failed_margins"] = ",".join(failed)
+    row["error"] = error
+    return row
+
+
+def _error_text(step: str, exc: BaseException) -> str:
+    """A step's exception as the row's ``error`` (the words of :func:`evaluate_point`)."""
+    if isinstance(exc, ValidationError):
+        return f"config: {_validation_message(exc)}"
+    if isinstance(exc, InpipeError):
+        return f"{step}: {exc}"
+    return f"{step}: internal error: {type(exc).__name__}: {exc}"
+
+
+def evaluate_batch(context: SweepContext, points: list[SweepPoint]) -> list[dict[str, Any]]:
+    """The rows of :func:`evaluate_point` for a batch of points, the steps run by ``pipeline.batch``.
+
+    The algebraic steps (drag, spring, battery, motor) run vectorized over the batch; the others point by
+    point. Each row equals the row :func:`evaluate_point` gives (tests/batch_steps_test.py).
+    """
+    from inpipe_design.pipeline.batch import run_steps_batch
+
+    rows, configs, valid = [], [], []
+    for point in points:
+        row = _identity(context, point)
+        rows.append(row)
+        try:
+            configs.append(point_config(context, point))
+            valid.append(len(rows) - 1)
+        except ValidationError as exc:
+            _finish(context, row, {}, f"config: {_validation_message(exc)}")
+        except Exception as exc:  # as evaluate_point: the row says what happened
+            _finish(context, row, {}, _error_text("config", exc))
+    for k, outcome in zip(valid, run_steps_batch(configs, context.steps), strict=True):
+        error = "" if outcome.ok else _error_text(outcome.failed_step, outcome.error)
+        _finish(context, rows[k], outcome.results, error)
+    return rows
+
+
 def evaluate_chunk(context: SweepContext, points: list[SweepPoint]) -> list[dict[str, Any]]:
-    """Rows of a chunk of points (the unit of work shipped to a process or a Dask worker)."""
-    return [evaluate_point(context, point) for point in points]
+    """Rows of a chunk of points (the unit of work shipped to a process or a Dask worker): one batch."""
+    if len(points) == 1:
+        return [evaluate_point(context, points[0])]
+    try:
+        return evaluate_batch(context, points)
+    except Exception:  # a bug of the batched path must not lose the chunk: the points go one by one
+        _log.warning("warning: the batched steps failed on a chunk of %d points; evaluating them one by one",
+                     len(points), exc_info=True)
+        return [evaluate_point(context, point) for point in points]

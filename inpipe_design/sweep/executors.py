@@ -21,7 +21,7 @@ from inpipe_design.errors import ConfigError
 from inpipe_design.sweep.evaluate import SweepContext, evaluate_chunk
 from inpipe_design.sweep.points import SweepPoint
 
-__all__ = ["EXECUTORS", "Executor", "chunked", "default_chunk_size", "run_chunks", "local_workers"]
+__all__ = ["BATCH_CHUNK", "EXECUTORS", "Executor", "chunked", "default_chunk_size", "run_chunks", "local_workers"]
 
 Executor = Literal["serial", "processes", "dask"]
 EXECUTORS: tuple[str, ...] = ("serial", "processes", "dask")
@@ -41,8 +41,19 @@ def local_workers(workers: int | None) -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def default_chunk_size(points: int, workers: int) -> int:
-    """About 8 chunks per worker (load balance) but at most 64 points each (progress, store writes)."""
+#: Points per chunk of a sweep whose steps all have a batched entry (``pipeline.batch.BATCH_STEPS``): a chunk is
+#: one vectorized batch, large enough that the per-batch numpy overhead is small against the per-point work.
+BATCH_CHUNK = 256
+
+
+def default_chunk_size(points: int, workers: int, *, batched: bool = False) -> int:
+    """About 8 chunks per worker (load balance) but at most 64 points each (progress, store writes).
+
+    ``batched`` (every step of the sweep has a vectorized entry): about 4 chunks per worker, at most
+    :data:`BATCH_CHUNK` points each; serially (one worker) chunks of :data:`BATCH_CHUNK`.
+    """
+    if batched:
+        return BATCH_CHUNK if workers <= 1 else max(1, min(BATCH_CHUNK, points // (workers * 4) or 1))
     return max(1, min(64, points // (workers * 8) or 1))
 
 

@@ -10,6 +10,8 @@ from typing import Any
 
 import pandas as pd
 
+from inpipe_design.pipeline.batch import BATCH_STEPS
+from inpipe_design.pipeline.design import steps_with_needs
 from inpipe_design.sweep.evaluate import SweepContext, evaluate_chunk
 from inpipe_design.sweep.executors import chunked, default_chunk_size, local_workers, run_chunks
 from inpipe_design.sweep.points import SweepPoint, expand_points
@@ -110,7 +112,10 @@ def run_sweep(plan: SweepPlan, out: Path, *, executor: str = "serial", workers: 
                     todo = todo[1:]
                     if rows[0]["feasible"]:
                         break
-            size = chunk_size or (default_chunk_size(len(todo), n_workers) if parallel else 1)
+            # Sweeps of batched steps only run in vectorized chunks; others one point per chunk serially.
+            batched = all(step in BATCH_STEPS for step in steps_with_needs(plan.steps))
+            size = chunk_size or (default_chunk_size(len(todo), n_workers if parallel else 1, batched=batched)
+                                  if parallel or batched else 1)
             if todo:
                 for rows in run_chunks(context, chunked(todo, size), executor, workers=workers,
                                        scheduler=scheduler, client=client):
