@@ -1,20 +1,25 @@
 """Sweep throughput: points per second, serial vs local processes vs a Dask LocalCluster, as ratios to serial.
 
-Two workloads:
+Three workloads:
 
+* ``batch`` (issue 14 item 2): a 10,000-point grid sweep of drag + spring + battery + motor, serial, on the batched
+  steps, as a ratio to the wall time of ``python -c "import numpy, scipy, pandas"`` measured in the same run
+  (target <= 10x), and the batch vs scalar per-point speed-up (the scalar path on a sample of the points);
 * ``spring``: the spring step and its power upstream (drag) over a friction x mass x flow-speed grid;
   also extrapolates (or with ``--full`` runs) the 10,000-point sweep;
 * ``design``: every registered step (with the simulation once it is registered), a small Monte Carlo
   on the initial tilt; skipped when no simulation step is registered yet.
 
 Wall times include starting the pool / cluster and warming the caches, as a user sees them. Run:
-``python benchmarks/sweep_bench.py [--points N] [--workers W] [--full]``.
+``python benchmarks/sweep_bench.py [--points N] [--workers W] [--full] [--batch-points N] [--only-batch]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import shutil
+import subprocess
+import sys
 import tempfile
 import textwrap
 import time
@@ -37,6 +42,56 @@ def _spring_spec(points: int) -> str:
           robot.mass: {{range: {{start: "1.6 kg", stop: "2.4 kg", num: {side}}}}}
           flow.flow_speed: {{range: {{start: "0 m/s", stop: "1 m/s", num: {max(1, points // (side * side))}}}}}
         """)
+
+
+def _power_spec(points: int) -> str:
+    """A grid of ``points`` (friction x mass x flow speed) over the four batched steps (``motor`` needs them all)."""
+    sides = [max(1, round(points ** (1 / 3)))] * 2
+    sides.append(max(1, round(points / (sides[0] * sides[1]))))
+    if points == 10_000:
+        sides = [25, 20, 20]
+    return textwrap.dedent(f"""
+        name: bench-batch
+        steps: [motor]
+        grid:
+          pipe.friction_coefficient: {{range: {{start: 0.5, stop: 0.9, num: {sides[0]}}}}}
+          robot.mass: {{range: {{start: "1.6 kg", stop: "2.4 kg", num: {sides[1]}}}}}
+          flow.flow_speed: {{range: {{start: "0 m/s", stop: "1 m/s", num: {sides[2]}}}}}
+        """)
+
+
+def _import_baseline(repeats: int = 3) -> float:
+    """Best wall time [s] of ``python -c "import numpy, scipy, pandas"`` (a fresh interpreter each time)."""
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-c", "import numpy, scipy, pandas"], check=True)
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def _batch_bench(points: int, scalar_points: int) -> dict[str, float]:
+    """The batched grid sweep (serial) against the import baseline and the scalar path, measured in this run."""
+    baseline = _import_baseline()
+    plan = _plan(_power_spec(points))
+    _time(_plan(_power_spec(8)), "serial", 1)  # first-use imports (pyarrow) out of the timing
+    seconds, evaluated = _time(plan, "serial", 1)
+    sample = _plan(_power_spec(scalar_points))
+    folder = Path(tempfile.mkdtemp(prefix="sweep-bench-scalar-"))
+    try:
+        start = time.perf_counter()
+        outcome = run_sweep(sample, folder, executor="serial", chunk_size=1)  # chunks of 1: the scalar path
+        scalar = (time.perf_counter() - start) / outcome.evaluated
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    batch = seconds / evaluated
+    print(f"\nbatched steps (drag -> spring -> battery -> motor), {evaluated} grid points, serial")
+    print(f"  import baseline (python -c 'import numpy, scipy, pandas'): {baseline:.3f} s")
+    print(f"  batched sweep: {seconds:.2f} s = {seconds / baseline:.1f}x the import baseline (target <= 10x)")
+    print(f"  per point: batched {batch * 1e3:.3f} ms, scalar path {scalar * 1e3:.3f} ms "
+          f"({scalar_points} points) -> speed-up {scalar / batch:.1f}x")
+    return {"baseline_s": baseline, "sweep_s": seconds, "ratio": seconds / baseline, "batch_ms": batch * 1e3,
+            "scalar_ms": scalar * 1e3, "speedup": scalar / batch}
 
 
 def _design_spec(points: int) -> str:
@@ -102,7 +157,16 @@ def main() -> None:
     parser.add_argument("--design-points", type=int, default=8, help="points of the full-design sweep")
     parser.add_argument("--workers", type=int, default=2, help="processes / Dask workers (default 2)")
     parser.add_argument("--full", action="store_true", help="also run the 10,000-point spring sweep")
+    parser.add_argument("--batch-points", type=int, default=10_000,
+                        help="points of the batched power-chain sweep (default 10,000)")
+    parser.add_argument("--scalar-points", type=int, default=200,
+                        help="points of the scalar-path sample the batch is compared with (default 200)")
+    parser.add_argument("--only-batch", action="store_true", help="run only the batched power-chain sweep")
     args = parser.parse_args()
+
+    _batch_bench(args.batch_points, args.scalar_points)
+    if args.only_batch:
+        return
 
     rates = _bench(f"spring + power steps ({' -> '.join(s for s in STEP_ORDER if s in ('drag', 'spring'))}), "
                    f"{args.workers} workers", _spring_spec, args.points, args.workers)

@@ -23,6 +23,7 @@ _EXPORTS: dict[str, str] = {
     "pack_current": "battery",
     "SupplyPoint": "battery",
     "loaded_supply": "battery",
+    "loaded_supplies": "battery",
     "screen_packs": "battery",
     "BatteryPack": "battery",
     "pack_from_cells": "battery",

@@ -774,3 +774,86 @@ def size_battery(*, packs: Sequence[BatteryPack], current_for: Callable[[Battery
     return BatterySizing(pack=pack, current=answer.current, discharge_time=answer.discharge_time,
                          target_duration=target_duration, converged=converged, reason=reason, iterations=iterations,
                          selected_iteration=selected % len(iterations))
+
+
+def loaded_supplies(open_circuit_voltage, internal_resistance, *, number_of_motors, bridge_input_voltage,
+                    motor_current, drivers_current, electronics_current, tolerance=1e-9,
+                    max_iterations=100) -> list[SupplyPoint]:
+    """:func:`loaded_supply` for M (pack, load) pairs at once: the fixed points iterated in lockstep.
+
+    Every argument broadcasts to the M pairs; each pair stops on its own test, as :func:`loaded_supply` does,
+    so each :class:`SupplyPoint` (voltage, current, every iteration, converged) is the scalar function's.
+
+    Parameters
+    ----------
+    open_circuit_voltage : array_like
+        Open-circuit voltage V_oc of each pair [V].
+    internal_resistance : array_like
+        Internal resistance R_int of each pair's pack [ohm].
+    number_of_motors : int or array_like
+        Motors n [-].
+    bridge_input_voltage : float or array_like
+        Voltage one motor's bridge needs, v_m + V_drop [V].
+    motor_current : float or array_like
+        Armature current i of one motor [A].
+    drivers_current : float or array_like
+        Quiescent and logic current of all driver chips [A].
+    electronics_current : float or array_like
+        Current of the other electronics [A].
+    tolerance : float, optional
+        Relative change of V (to V_oc) below which the iteration stops [-].
+    max_iterations : int, optional
+        Largest number of iterations.
+
+    Returns
+    -------
+    list of SupplyPoint
+        One per pair, equal to :func:`loaded_supply` on that pair.
+
+    References
+    ----------
+    docs/power.md, section 5 (voltage budget).
+    """
+    v_oc, r, n, v_bridge, i_motor, i_drivers, i_el = (np.atleast_1d(np.asarray(a, dtype=float)) for a in
+                                                       np.broadcast_arrays(open_circuit_voltage, internal_resistance,
+                                                                           number_of_motors, bridge_input_voltage,
+                                                                           motor_current, drivers_current,
+                                                                           electronics_current))
+
+    def current(v, rows):
+        return pack_current(v, number_of_motors=n[rows], bridge_input_voltage=v_bridge[rows],
+                            motor_current=i_motor[rows], drivers_current=i_drivers[rows],
+                            electronics_current=i_el[rows])
+
+    count = v_oc.size
+    out: list[SupplyPoint | None] = [None] * count
+    history: list[list[tuple[float, float]]] = [[] for _ in range(count)]
+    v = v_oc.copy()
+    active = v_oc > 0
+    for k in np.flatnonzero(~active):
+        out[k] = SupplyPoint(float(v_oc[k]), float(r[k]), 0.0, math.inf, (), False)
+    for _ in range(max_iterations):
+        rows = np.flatnonzero(active)
+        if rows.size == 0:
+            break
+        i = current(v[rows], rows)
+        v_next = v_oc[rows] - r[rows] * i
+        collapsed = ~(v_next > 0)
+        converged = ~collapsed & (np.abs(v_next - v[rows]) <= tolerance * v_oc[rows])
+        final = current(np.where(converged, v_next, 1.0), rows)
+        for j, k in enumerate(rows):
+            history[k].append((float(v_next[j]), float(i[j])))
+            if collapsed[j]:
+                out[k] = SupplyPoint(float(v_oc[k]), float(r[k]), 0.0, math.inf, tuple(history[k]), False)
+            elif converged[j]:
+                out[k] = SupplyPoint(float(v_oc[k]), float(r[k]), float(v_next[j]), float(final[j]),
+                                     tuple(history[k]), True)
+        v[rows] = v_next
+        active[rows[collapsed | converged]] = False
+    for k in np.flatnonzero(active):
+        out[k] = SupplyPoint(float(v_oc[k]), float(r[k]), float(v[k]), float(current(v[k:k + 1], [k])[0]),
+                             tuple(history[k]), False)
+    return out
+
+
+__all__.append("loaded_supplies")

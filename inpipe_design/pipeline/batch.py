@@ -42,7 +42,7 @@ from inpipe_design.calc.steps import CalcStep
 from inpipe_design.calc.traction import rolling_resistance, traction_per_wheel
 from inpipe_design.calc.water import water_density, water_density_step
 from inpipe_design.config.schema import DesignConfig
-from inpipe_design.pipeline.battery_batch import battery_result, motor_result
+from inpipe_design.pipeline.battery_batch import battery_result, motor_result, prepare_supplies
 from inpipe_design.pipeline.battery_batch import scalar_step as _scalar
 from inpipe_design.pipeline.design import steps_with_needs
 from inpipe_design.pipeline.drag import DragResult, sizing_pipe_radius
@@ -412,6 +412,7 @@ def _operating(configs: list[DesignConfig], done: list[dict], memos: list[dict])
 
 def _battery_batch(configs: list[DesignConfig], done: list[dict], memos: list[dict]) -> list:
     _operating(configs, done, memos)
+    prepare_supplies(configs, memos)
     return [battery_result(c, d, m) if "operating" in m and c.battery is not None
             else _scalar("battery", c, d) for c, d, m in zip(configs, done, memos, strict=True)]
 

@@ -12,11 +12,14 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
+
 from inpipe_design.calc.battery import (
     HOUR,
     BatterySizing,
     capacity_for_duration,
     eq18_capacity,
+    loaded_supplies,
     screen_packs,
     size_battery,
     temperature_capacity_fraction,
@@ -49,6 +52,47 @@ __all__ = ["battery_result", "motor_result", "scalar_step"]
 _PACKS: dict[tuple, list] = {}
 
 
+class _BatchLoad(_Load):
+    """The battery step's load, its nominal supplies computed beforehand for the whole batch (same values)."""
+
+    def __init__(self, *args, nominal: dict | None = None):
+        super().__init__(*args)
+        self._batch_nominal = nominal or {}
+
+    def nominal(self, pack):
+        found = self._batch_nominal.get(pack.name)
+        return found if found is not None else super().nominal(pack)
+
+
+def prepare_supplies(configs: list[DesignConfig], memos: list[dict]) -> None:
+    """The nominal supply of every candidate pack of every point, one lockstep fixed point for the batch
+    (``calc.battery.loaded_supplies``): ``memo["nominal"] = {pack name: SupplyPoint}``."""
+    pairs: list[tuple[int, object]] = []
+    loads = []
+    for j, (config, memo) in enumerate(zip(configs, memos, strict=True)):
+        if "operating" not in memo or config.battery is None or "nominal" in memo:
+            continue
+        try:
+            packs = _packs(config)
+        except Exception:  # the scalar path reports it
+            continue
+        _, driver, point = memo["operating"]
+        drivers = number_of_drivers(config, driver) * (driver["quiescent_current"] + driver["logic_current"])
+        memo["nominal"] = {}
+        for pack in packs:
+            pairs.append((j, pack))
+            loads.append((pack.nominal_voltage, pack.internal_resistance, config.robot.number_of_wheels,
+                          point.supply_voltage_required_V, point.current_A, drivers,
+                          config.battery.electronics_current))
+    if not pairs:
+        return
+    columns = np.array(loads, dtype=float).T
+    supplies = loaded_supplies(columns[0], columns[1], number_of_motors=columns[2], bridge_input_voltage=columns[3],
+                               motor_current=columns[4], drivers_current=columns[5], electronics_current=columns[6])
+    for (j, pack), supply in zip(pairs, supplies, strict=True):
+        memos[j]["nominal"][pack.name] = supply
+
+
 def _packs(config: DesignConfig) -> list:
     """candidate_packs(config), read once per candidate list (the catalogs are packaged, read-only data)."""
     battery = config.battery
@@ -79,9 +123,9 @@ def _battery(config: DesignConfig, done: dict[str, StepResult], memo: dict) -> S
     spring = done["spring"].payload if "spring" in done else None
     battery = config.battery
     gear, driver, point = memo["operating"]
-    load = _Load(config.robot.number_of_wheels, point,
-                 number_of_drivers(config, driver) * (driver["quiescent_current"] + driver["logic_current"]),
-                 battery.electronics_current)
+    load = _BatchLoad(config.robot.number_of_wheels, point,
+                      number_of_drivers(config, driver) * (driver["quiescent_current"] + driver["logic_current"]),
+                      battery.electronics_current, nominal=memo.get("nominal"))
     temperature = battery.temperature if battery.temperature is not None else config.flow.temperature
     target, target_source = target_duration(config)
     case = (battery.case_length, battery.case_width, battery.case_height)

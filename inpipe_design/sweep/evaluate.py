@@ -89,11 +89,34 @@ def _copy_tree(node: Any) -> Any:
     return node
 
 
+def _with_inputs(base: dict, inputs: dict[str, Any]) -> dict:
+    """``base`` with the point's inputs set, copying only the containers on the inputs' key paths.
+
+    The rest of the tree is shared with ``base`` (validation reads it and never writes it); the same as
+    setting the inputs in a :func:`_copy_tree` copy, without copying the whole design per point.
+    """
+    data = dict(base)
+    copied = {id(data)}
+    for key, value in inputs.items():
+        node: Any = data
+        parts = key.split(".")
+        for part in parts[:-1]:
+            slot: Any = int(part) if isinstance(node, list) else part
+            child = node[slot] if isinstance(node, list) else node.get(part)
+            if not isinstance(child, dict | list):
+                child = {}
+            elif id(child) not in copied:
+                child = dict(child) if isinstance(child, dict) else list(child)
+            copied.add(id(child))
+            node[slot] = child
+            node = child
+        node[parts[-1]] = value
+    return data
+
+
 def point_config(context: SweepContext, point: SweepPoint) -> DesignConfig:
     """The resolved design of one point; a value outside the schema's range raises ValidationError."""
-    data = _copy_tree(context.base_si)
-    for key, value in point.inputs.items():
-        _set_path(data, key, value)
+    data = _with_inputs(context.base_si, point.inputs)
     config = DesignConfig.model_validate(data, context={"si": True})
     config._origin = f"{context.base_origin} (sweep point {point.index})"
     return config
