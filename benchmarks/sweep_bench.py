@@ -17,6 +17,7 @@ Wall times include starting the pool / cluster and warming the caches, as a user
 from __future__ import annotations
 
 import argparse
+import resource
 import shutil
 import subprocess
 import sys
@@ -60,38 +61,54 @@ def _power_spec(points: int) -> str:
         """)
 
 
-def _import_baseline(repeats: int = 3) -> float:
-    """Best wall time [s] of ``python -c "import numpy, scipy, pandas"`` (a fresh interpreter each time)."""
-    best = float("inf")
+def _import_baseline(repeats: int = 3) -> tuple[float, float]:
+    """Best wall and CPU time [s] of ``python -c "import numpy, scipy, pandas"`` (a fresh interpreter each time)."""
+    best_wall = best_cpu = float("inf")
     for _ in range(repeats):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
         subprocess.run([sys.executable, "-c", "import numpy, scipy, pandas"], check=True)
-        best = min(best, time.perf_counter() - start)
-    return best
+        wall = time.perf_counter() - start
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+        best_wall, best_cpu = min(best_wall, wall), min(best_cpu, cpu)
+    return best_wall, best_cpu
+
+
+def _timed_sweep(plan, **kwargs) -> tuple[float, float, int]:
+    """Wall and CPU time [s] of a serial sweep in this process, and the points it evaluated."""
+    folder = Path(tempfile.mkdtemp(prefix="sweep-bench-batch-"))
+    try:
+        cpu, start = time.process_time(), time.perf_counter()
+        outcome = run_sweep(plan, folder, executor="serial", **kwargs)
+        return time.perf_counter() - start, time.process_time() - cpu, outcome.evaluated
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 def _batch_bench(points: int, scalar_points: int) -> dict[str, float]:
-    """The batched grid sweep (serial) against the import baseline and the scalar path, measured in this run."""
-    baseline = _import_baseline()
-    plan = _plan(_power_spec(points))
-    _time(_plan(_power_spec(8)), "serial", 1)  # first-use imports (pyarrow) out of the timing
-    seconds, evaluated = _time(plan, "serial", 1)
-    sample = _plan(_power_spec(scalar_points))
-    folder = Path(tempfile.mkdtemp(prefix="sweep-bench-scalar-"))
-    try:
-        start = time.perf_counter()
-        outcome = run_sweep(sample, folder, executor="serial", chunk_size=1)  # chunks of 1: the scalar path
-        scalar = (time.perf_counter() - start) / outcome.evaluated
-    finally:
-        shutil.rmtree(folder, ignore_errors=True)
-    batch = seconds / evaluated
+    """The batched grid sweep (serial) against the import baseline and the scalar path, measured in this run.
+
+    Wall times are the target's measure; CPU times (this process for the sweep, the child for the import) are
+    printed beside them because on a machine shared with other jobs the wall ratio mostly measures the load.
+    """
+    _timed_sweep(_plan(_power_spec(8)))  # first-use imports (pyarrow) out of the timing
+    base_wall, base_cpu = _import_baseline()
+    wall, cpu, evaluated = _timed_sweep(_plan(_power_spec(points)))
+    after_wall, after_cpu = _import_baseline()  # the load may change during the sweep: both ends
+    base_wall, base_cpu = min(base_wall, after_wall), min(base_cpu, after_cpu)
+    s_wall, s_cpu, s_points = _timed_sweep(_plan(_power_spec(scalar_points)), chunk_size=1)  # the scalar path
     print(f"\nbatched steps (drag -> spring -> battery -> motor), {evaluated} grid points, serial")
-    print(f"  import baseline (python -c 'import numpy, scipy, pandas'): {baseline:.3f} s")
-    print(f"  batched sweep: {seconds:.2f} s = {seconds / baseline:.1f}x the import baseline (target <= 10x)")
-    print(f"  per point: batched {batch * 1e3:.3f} ms, scalar path {scalar * 1e3:.3f} ms "
-          f"({scalar_points} points) -> speed-up {scalar / batch:.1f}x")
-    return {"baseline_s": baseline, "sweep_s": seconds, "ratio": seconds / baseline, "batch_ms": batch * 1e3,
-            "scalar_ms": scalar * 1e3, "speedup": scalar / batch}
+    print(f"  import baseline (python -c 'import numpy, scipy, pandas'): wall {base_wall:.3f} s, cpu {base_cpu:.3f} s")
+    print(f"  batched sweep: wall {wall:.2f} s = {wall / base_wall:.1f}x the baseline (target <= 10x); "
+          f"cpu {cpu:.2f} s = {cpu / base_cpu:.1f}x")
+    print(f"  per point (cpu): batched {cpu / evaluated * 1e3:.3f} ms, scalar path {s_cpu / s_points * 1e3:.3f} ms "
+          f"({s_points} points) -> speed-up {(s_cpu / s_points) / (cpu / evaluated):.1f}x "
+          f"(wall: {wall / evaluated * 1e3:.3f} ms vs {s_wall / s_points * 1e3:.3f} ms, "
+          f"{(s_wall / s_points) / (wall / evaluated):.1f}x)")
+    return {"baseline_wall_s": base_wall, "baseline_cpu_s": base_cpu, "sweep_wall_s": wall, "sweep_cpu_s": cpu,
+            "ratio_wall": wall / base_wall, "ratio_cpu": cpu / base_cpu,
+            "speedup_cpu": (s_cpu / s_points) / (cpu / evaluated)}
 
 
 def _design_spec(points: int) -> str:

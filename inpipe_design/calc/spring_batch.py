@@ -23,7 +23,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from inpipe_design.calc.constants import STANDARD_GRAVITY
-from inpipe_design.calc.geometry import ArmGeometry
+from inpipe_design.calc.geometry import ArmGeometry, spring_length
 from inpipe_design.calc.search import minimize_bounded
 from inpipe_design.calc.spring import (
     SpringCharacterization,
@@ -203,12 +203,24 @@ def _feasible(count: int, p: dict, arm: ArmGeometry, coupled: bool) -> np.ndarra
     return ok
 
 
+def _free_lengths(arms: list[ArmGeometry]) -> np.ndarray:
+    """Each arm's ``spring_free_length`` [m], vectorized: the given s0, else default_free_length's own branch
+    (sqrt(a^2 + t^2) without offsets, s(90 deg) with them), point by point."""
+    a, t, e_a, e_b = (np.array([getattr(arm, k) for arm in arms], dtype=float) for k in (
+        "anchor_arm", "anchor_body", "anchor_arm_offset", "anchor_body_offset"))
+    given = np.array([np.nan if arm.free_length is None else arm.free_length for arm in arms], dtype=float)
+    plain = (e_a == 0.0) & (e_b == 0.0)
+    default = np.where(plain, np.hypot(a, t), spring_length(np.pi / 2.0, a, t, e_a, e_b))
+    return np.where(np.isnan(given), default, given)
+
+
 def _group(rows: np.ndarray, params: dict, arms: list[ArmGeometry], coupled: bool, given: bool, curve_points: int,
            tolerance: float, max_iterations: int) -> list[SpringCharacterization | None]:
     """One homogeneous group (coupled or not, K given or not) of points."""
     p = {k: _column(v[rows]) for k, v in params.items()}
+    free_lengths = _free_lengths(arms)
     arm = ArmGeometry(**{k: _column([getattr(a, k) for a in arms]) for k in _ARM_FIELDS},
-                      free_length=_column([a.spring_free_length for a in arms]))
+                      free_length=_column(free_lengths))
     out: list[SpringCharacterization | None] = [None] * rows.size
     ok = _feasible(rows.size, p, arm, coupled)
     keep = np.flatnonzero(ok)
@@ -363,7 +375,7 @@ def _group(rows: np.ndarray, params: dict, arms: list[ArmGeometry], coupled: boo
             worst_case_pipe_radius_m=h_w,
             stiffness_chosen_N_per_m=float(k[j]),
             stiffness_chosen_is_required=not given,
-            free_length_m=point_arm.spring_free_length,
+            free_length_m=float(free_lengths[i]),
             peak_spring_force_N=float(spring_force_chosen[j, i_peak[j]]),
             peak_spring_force_pipe_radius_m=float(radii[j, i_peak[j]]),
             min_rolling_margin=float(min_margin[j]),

@@ -103,7 +103,8 @@ def run_steps_batch(configs: Sequence[DesignConfig], steps: Iterable[str]) -> li
         error never stops the other points.
     """
     points = [PointSteps() for _ in configs]
-    memos: list[dict] = [{} for _ in configs]
+    shared: dict = {}  # per-call memo of the steps (e.g. the candidate packs), one dict for every point
+    memos: list[dict] = [{"shared": shared} for _ in configs]
     for name in steps_with_needs(steps):
         alive = [i for i, p in enumerate(points) if p.ok]
         if not alive:

@@ -49,7 +49,6 @@ from inpipe_design.verify.power import battery_margins, motor_margins
 
 __all__ = ["battery_result", "motor_result", "scalar_step"]
 
-_PACKS: dict[tuple, list] = {}
 
 
 class _BatchLoad(_Load):
@@ -73,7 +72,7 @@ def prepare_supplies(configs: list[DesignConfig], memos: list[dict]) -> None:
         if "operating" not in memo or config.battery is None or "nominal" in memo:
             continue
         try:
-            packs = _packs(config)
+            packs = _packs(config, memo)
         except Exception:  # the scalar path reports it
             continue
         _, driver, point = memo["operating"]
@@ -93,13 +92,15 @@ def prepare_supplies(configs: list[DesignConfig], memos: list[dict]) -> None:
         memos[j]["nominal"][pack.name] = supply
 
 
-def _packs(config: DesignConfig) -> list:
-    """candidate_packs(config), read once per candidate list (the catalogs are packaged, read-only data)."""
+def _packs(config: DesignConfig, memo: dict) -> list:
+    """candidate_packs(config), built once per candidate list and batch (``memo["shared"]``, one dict for all the
+    points of a ``run_steps_batch`` call)."""
     battery = config.battery
-    key = (battery.model, None if battery.candidates is None else tuple(battery.candidates))
-    if key not in _PACKS:
-        _PACKS[key] = candidate_packs(config)
-    return _PACKS[key]
+    key = ("packs", battery.model, None if battery.candidates is None else tuple(battery.candidates))
+    shared = memo.setdefault("shared", {})
+    if key not in shared:
+        shared[key] = candidate_packs(config)
+    return shared[key]
 
 
 def scalar_step(name: str, config: DesignConfig, done: dict[str, StepResult]):
@@ -129,7 +130,7 @@ def _battery(config: DesignConfig, done: dict[str, StepResult], memo: dict) -> S
     temperature = battery.temperature if battery.temperature is not None else config.flow.temperature
     target, target_source = target_duration(config)
     case = (battery.case_length, battery.case_width, battery.case_height)
-    packs = _packs(config)
+    packs = _packs(config, memo)
     in_case, rejected = screen_packs(
         packs, case=case, required_voltage=point.supply_voltage_required_V,
         current_for=load.current_for, voltage_for=load.voltage_for,

@@ -126,6 +126,8 @@ def _scalar(value: Any) -> bool:
     return isinstance(value, bool | int | float | str) or value is None
 
 
+_SCALAR_TYPES = frozenset({float, int, str, bool, type(None)})
+
 # Keys a summary may carry that are not outputs: margins (own columns) and calculation-sheet steps.
 _NOT_OUTPUTS = frozenset({"margins", "steps"})
 
@@ -146,7 +148,9 @@ def flatten_summary(prefix: str, summary: dict, out: dict[str, Any]) -> None:
         if key in _NOT_OUTPUTS:
             continue
         name = f"{prefix}.{key}"
-        if isinstance(value, dict):
+        if type(value) in _SCALAR_TYPES:  # the common case first (same outcome as the checks below)
+            out[name] = value
+        elif isinstance(value, dict):
             flatten_summary(name, value, out)
         elif _named_records(value):
             for record in value:
