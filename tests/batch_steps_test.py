@@ -198,3 +198,41 @@ def test_lockstep_brent_equals_scipy_bounded_minimization():
         assert res.x[i] == pytest.approx(ref.x, rel=1e-9, abs=1e-12)
         assert res.fun[i] == pytest.approx(ref.fun, rel=1e-9, abs=1e-12)
         assert res.evaluations[i] == ref.nfev and bool(res.success[i]) == ref.success
+
+
+def test_a_batched_sweep_writes_the_rows_of_the_point_by_point_sweep(tmp_path, monkeypatch):
+    import textwrap
+
+    from inpipe_design.sweep import evaluate
+    from inpipe_design.sweep.executors import BATCH_CHUNK, default_chunk_size
+    from inpipe_design.sweep.runner import run_sweep
+    from inpipe_design.sweep.spec import load_sweep_spec
+
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(textwrap.dedent("""
+        name: batched
+        steps: [motor]
+        grid:
+          robot.mass: {range: {start: "1.5 kg", stop: "3 kg", num: 4}}
+          pipe.radius_max: {values: ["0.25 m", "0.6 m"]}
+          flow.flow_speed: {values: ["0 m/s", "1.5 m/s"]}
+        """), encoding="utf-8")
+    plan = load_sweep_spec(spec)
+    batches = []
+    real = evaluate.evaluate_batch
+    monkeypatch.setattr(evaluate, "evaluate_batch", lambda context, points: batches.append(len(points)) or
+                        real(context, points))
+    batched = run_sweep(plan, tmp_path / "batched").frame  # serial: one chunk of 16 points, one batch
+    assert batches == [16]
+    single = run_sweep(plan, tmp_path / "single", chunk_size=1).frame  # one point per chunk: the scalar path
+    assert default_chunk_size(10_000, 1, batched=True) == BATCH_CHUNK
+    assert default_chunk_size(10_000, 2, batched=True) == BATCH_CHUNK
+    assert default_chunk_size(100, 2, batched=True) == 12
+    assert list(batched.columns) == list(single.columns) and len(batched) == 16
+    assert (~batched["feasible"]).sum() == 8  # 0.6 m is beyond the arm's reach
+    for column in batched.columns:
+        a, b = batched[column], single[column]
+        if a.dtype.kind == "f":
+            np.testing.assert_allclose(a.to_numpy(), b.to_numpy(), rtol=RTOL, equal_nan=True, err_msg=column)
+        else:
+            assert a.tolist() == b.tolist(), column
