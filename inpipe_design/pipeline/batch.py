@@ -335,7 +335,8 @@ def _spring_result(config: DesignConfig, result, sizing, traction_source: str) -
         extra_steps += pins.steps
         extra_summary["pins"] = pins.to_summary()
     curve = result.curve
-    records = [dict(zip(_CURVE_KEYS, row, strict=True)) for row in zip(
+    records = [{"pipe_radius_m": h, "arm_angle_deg": beta, "spring_length_m": s, "spring_force_N": f,
+                "stiffness_N_per_m": g, "extension_m": x, "rolling_margin": m} for h, beta, s, f, g, x, m in zip(
         curve.pipe_radius_m.tolist(), np.degrees(curve.arm_angle_rad).tolist(), curve.spring_length_m.tolist(),
         curve.spring_force_N.tolist(), curve.stiffness_N_per_m.tolist(), curve.extension_m.tolist(),
         curve.rolling_margin.tolist(), strict=True)]
@@ -370,8 +371,6 @@ def _spring_result(config: DesignConfig, result, sizing, traction_source: str) -
                       payload=result)
 
 
-_CURVE_KEYS = ("pipe_radius_m", "arm_angle_deg", "spring_length_m", "spring_force_N", "stiffness_N_per_m",
-               "extension_m", "rolling_margin")
 
 
 # ------------------------------------------------------------------------------------ gear-motor operating point
