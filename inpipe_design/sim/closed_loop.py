@@ -37,7 +37,8 @@ from inpipe_design.control.pid import PidGains
 from inpipe_design.sim import progress as sim_progress
 from inpipe_design.sim.plant import DragLaw, MechanicalModel, MotorElectrics, drag_fluctuation
 
-__all__ = ["SimSetup", "RunBatch", "BatchTrace", "simulate_batch", "resolve_method", "IMPLICIT_METHODS"]
+__all__ = ["SimSetup", "RunBatch", "BatchTrace", "SampledController", "simulate_batch", "resolve_method",
+           "IMPLICIT_METHODS"]
 
 #: solve_ivp methods that use a Jacobian (stiff solvers).
 IMPLICIT_METHODS = ("Radau", "BDF", "LSODA")
@@ -210,6 +211,85 @@ class _BatchJacobian:
         return self.matrix
 
 
+class SampledController:
+    """Sensors, observer and discrete controller of a batch of B runs, called once per control sample.
+
+    The one home of the sampled side of the loop (module docstring): the seeded IMU biases and noise, the Mahony
+    filter, the encoders, the LQR-PID controller with its computation delay and the drag fluctuation. The plant's
+    integrator calls :meth:`sense` at each sample instant with the true pose and rates, records, then calls
+    :meth:`command` for the voltages held over the next sample (``simulate_batch``; the MuJoCo co-simulation,
+    ``inpipe_design.cosim.loop``, drives the same object).
+    """
+
+    def __init__(self, setup: SimSetup, runs: RunBatch, steps: int, *, open_loop: bool = False):
+        B, ts = runs.size, setup.sample_time
+        self.setup, self.runs, self.open_loop = setup, runs, open_loop
+        mech, motors = setup.mechanics, setup.motors
+        # Every run draws its biases and noise from its own seed, so a run is the same alone or in any batch.
+        self.gyro_bias = np.empty((B, 3))
+        self.accel_bias = np.empty((B, 3))
+        self.normals = np.empty((steps + 1, B, 7))  # gyro (3), accelerometer (3), drag fluctuation innovation (1)
+        for b, seed in enumerate(runs.seeds):
+            rng = np.random.default_rng(int(seed))
+            self.gyro_bias[b], self.accel_bias[b] = setup.imu.draw_biases(rng)
+            self.normals[:, b, :] = rng.standard_normal((steps + 1, 7))
+        self.fluctuation = np.zeros(B)
+        self.controller = CombinedController(
+            K=setup.K, pid_gains=setup.pid_gains, wheel_radius=mech.wheel_radius,
+            armature_resistance=motors.resistance, torque_per_amp=motors.torque_per_amp,
+            acceleration=setup.ramp_acceleration, shape=(B,), speed_feedback=setup.speed_feedback, A2=setup.A2,
+            B2=setup.B2, tilt_time=setup.tilt_time, output_limit=runs.voltage_limits(setup.voltage_limit))
+        self.mahony = MahonyFilter(setup.mahony_kp, setup.mahony_ki, ts, shape=(B,), inclination=setup.inclination)
+        self.encoders = EncoderSpeed(setup.pulses_per_wheel_turn, mech.wheel_radius, setup.timer_resolution,
+                                     setup.encoder_timeout, shape=(B, 3))
+        self.pending: deque = deque()  # voltages computed but not yet written (computation delay): oldest next
+        self.drag_factor = np.zeros(B)
+        self.drag_on = runs.drag_enabled.astype(float)
+
+    def sense(self, k: int, t: float, rotation: np.ndarray, body_rate: np.ndarray, accel_world: np.ndarray,
+              wheel_angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Read the sensors at sample ``k`` (time ``t`` [s]) and update the observer.
+
+        ``rotation`` (B, 3, 3) body -> world, ``body_rate`` (B, 3) [rad/s] in body axes, ``accel_world`` (B, 3)
+        [m/s^2] the body's acceleration, ``wheel_angles`` (B, 3) [rad]. Returns the estimated tilt states
+        x2_hat = (phi, phidot, psi, psidot) (B, 4) and the encoders' wheel speeds (B, 3) [rad/s].
+        """
+        setup, runs = self.setup, self.runs
+        specific_force = np.einsum("bji,bj->bi", rotation, accel_world - setup.gravity_world)
+        gyro, accel = setup.imu.measure(body_rate, specific_force, None, self.gyro_bias, self.accel_bias,
+                                        normals=(self.normals[k, :, 0:3], self.normals[k, :, 3:6]))
+        if k == 0:
+            # phi from gravity; psi (yaw about the body z axis) is not observable from gravity near phi = 0,
+            # so the filter starts from the known placement psi0 and integrates the gyro (docs/control.md).
+            self.mahony.initialize(accel, psi=runs.psi0)
+        else:
+            self.mahony.update(gyro, accel)
+        phi_hat, psi_hat = self.mahony.pitch_yaw()
+        phid_hat, psid_hat = self.mahony.pitch_yaw_rates(gyro)
+        x2_hat = np.stack([phi_hat, phid_hat, psi_hat, psid_hat], -1)
+        wheel_speed = self.encoders.update(t, wheel_angles) / setup.mechanics.wheel_radius
+        return x2_hat, wheel_speed
+
+    def command(self, k: int, t: float, x2_hat: np.ndarray, wheel_speed: np.ndarray) -> np.ndarray:
+        """The voltages (B, 3) [V] held from sample ``k`` to ``k + 1``; advances the drag fluctuation.
+
+        The controller's output is written ``computation_delay`` samples later (zero-order hold); open loop: 0 V.
+        """
+        setup, runs = self.setup, self.runs
+        if self.open_loop:
+            voltage = np.zeros((runs.size, 3))
+        else:
+            command = self.controller.update(t, runs.velocity, x2_hat, wheel_speed)
+            if k == 0:  # held at the initial pose, the controller running: the outputs in flight hold it too
+                self.pending.extend(command.copy() for _ in range(setup.computation_delay))
+            self.pending.append(command)
+            voltage = self.pending.popleft()
+        self.fluctuation = drag_fluctuation(self.normals[k, :, 6], self.fluctuation, setup.sample_time,
+                                            setup.drag_correlation_time)
+        self.drag_factor = self.drag_on * np.maximum(0.0, 1.0 + runs.drag_fluctuation * self.fluctuation)
+        return voltage
+
+
 def simulate_batch(setup: SimSetup, runs: RunBatch, *, open_loop: bool = False) -> BatchTrace:
     """Simulate every run of ``runs`` for ``runs.duration`` seconds (module docstring)."""
     B = runs.size
@@ -225,33 +305,12 @@ def simulate_batch(setup: SimSetup, runs: RunBatch, *, open_loop: bool = False) 
     y = np.zeros((B, n_state))
     y[:, 1], y[:, 2] = runs.phi0, runs.psi0
 
-    # Every run draws its biases and noise from its own seed, so a run is the same alone or in any batch.
-    gyro_bias = np.empty((B, 3))
-    accel_bias = np.empty((B, 3))
-    normals = np.empty((steps + 1, B, 7))  # gyro (3), accelerometer (3), drag fluctuation innovation (1)
-    for b, seed in enumerate(runs.seeds):
-        rng = np.random.default_rng(int(seed))
-        gyro_bias[b], accel_bias[b] = setup.imu.draw_biases(rng)
-        normals[:, b, :] = rng.standard_normal((steps + 1, 7))
-    fluctuation = np.zeros(B)
-
-    controller = CombinedController(K=setup.K, pid_gains=setup.pid_gains, wheel_radius=mech.wheel_radius,
-                                    armature_resistance=motors.resistance, torque_per_amp=motors.torque_per_amp,
-                                    acceleration=setup.ramp_acceleration, shape=(B,),
-                                    speed_feedback=setup.speed_feedback, A2=setup.A2, B2=setup.B2,
-                                    tilt_time=setup.tilt_time, output_limit=runs.voltage_limits(setup.voltage_limit))
-    mahony = MahonyFilter(setup.mahony_kp, setup.mahony_ki, ts, shape=(B,), inclination=setup.inclination)
-    encoders = EncoderSpeed(setup.pulses_per_wheel_turn, mech.wheel_radius, setup.timer_resolution,
-                            setup.encoder_timeout, shape=(B, 3))
-    g_world = setup.gravity_world
+    loop = SampledController(setup, runs, steps, open_loop=open_loop)
 
     voltage = np.zeros((B, 3))
-    pending: deque = deque()  # voltages computed but not yet written (computation delay): the oldest goes next
-    drag_factor = np.zeros(B)
     alive = np.ones(B, bool)        # runs still inside the model's domain
     lost_now = np.zeros(B, bool)    # set by the right-hand side when a run leaves it
     lost_time = np.full(B, np.nan)
-    drag_on = runs.drag_enabled.astype(float)
 
     def currents_of(state, volts, axial):
         q, qd = state[:, 0:3], state[:, 3:6]
@@ -265,7 +324,7 @@ def simulate_batch(setup: SimSetup, runs: RunBatch, *, open_loop: bool = False) 
     def rhs(_t, flat):
         state = flat.reshape(B, n_state)
         q, qd = state[:, 0:3], state[:, 3:6]
-        axial = setup.drag.force(qd[:, 0], drag_factor)
+        axial = setup.drag.force(qd[:, 0], loop.drag_factor)
         current, rates = currents_of(state, voltage, axial)
         tau = motors.torque_per_amp * current
         qdd = mech.accelerations(q, qd, tau, axial)
@@ -298,22 +357,11 @@ def simulate_batch(setup: SimSetup, runs: RunBatch, *, open_loop: bool = False) 
         R = rotation_pitch_yaw(q[:, 1], q[:, 2])
         accel_world = np.zeros((B, 3))
         accel_world[:, 0] = (qd[:, 0] - previous_qd[:, 0]) / ts if k > 0 else 0.0
-        specific_force = np.einsum("bji,bj->bi", R, accel_world - g_world)
         body_rate = _body_rate(qd[:, 1], q[:, 2], qd[:, 2])
-        gyro, accel = setup.imu.measure(body_rate, specific_force, None, gyro_bias, accel_bias,
-                                        normals=(normals[k, :, 0:3], normals[k, :, 3:6]))
-        if k == 0:
-            # phi from gravity; psi (yaw about the body z axis) is not observable from gravity near phi = 0,
-            # so the filter starts from the known placement psi0 and integrates the gyro (docs/control.md).
-            mahony.initialize(accel, psi=runs.psi0)
-        else:
-            mahony.update(gyro, accel)
-        phi_hat, psi_hat = mahony.pitch_yaw()
-        phid_hat, psid_hat = mahony.pitch_yaw_rates(gyro)
-        x2_hat = np.stack([phi_hat, phid_hat, psi_hat, psid_hat], -1)
-        wheel_speed = encoders.update(t, y[:, 6:9]) / mech.wheel_radius
+        x2_hat, wheel_speed = loop.sense(k, t, R, body_rate, accel_world, y[:, 6:9])
+        phi_hat, psi_hat = x2_hat[:, 0], x2_hat[:, 2]
 
-        current, _ = currents_of(y, voltage, setup.drag.force(qd[:, 0], drag_factor))
+        current, _ = currents_of(y, voltage, setup.drag.force(qd[:, 0], loop.drag_factor))
         torque = motors.torque_per_amp * current
         traction = np.abs(torque) / mech.wheel_radius
         record["t"].append(t)
@@ -326,22 +374,12 @@ def simulate_batch(setup: SimSetup, runs: RunBatch, *, open_loop: bool = False) 
         record["estimate"].append(np.where(alive[:, None], np.stack([phi_hat, psi_hat], -1), np.nan))
         record["velocity_estimate"].append(np.where(alive, wheel_speed.mean(axis=1) * mech.wheel_radius, np.nan))
         record["normal_force"].append(mech.normal_forces(q, traction))
-        record["drag_force"].append(setup.drag.force(qd[:, 0], drag_factor))
+        record["drag_force"].append(setup.drag.force(qd[:, 0], loop.drag_factor))
         sim_progress.advance(t)
         if k == steps:
             break
 
-        # Controller output, written computation_delay samples later and held (zero-order hold).
-        if open_loop:
-            voltage = np.zeros((B, 3))
-        else:
-            command = controller.update(t, runs.velocity, x2_hat, wheel_speed)
-            if k == 0:  # held at the initial pose, the controller running: the outputs in flight hold it too
-                pending.extend(command.copy() for _ in range(setup.computation_delay))
-            pending.append(command)
-            voltage = pending.popleft()
-        fluctuation = drag_fluctuation(normals[k, :, 6], fluctuation, ts, setup.drag_correlation_time)
-        drag_factor = drag_on * np.maximum(0.0, 1.0 + runs.drag_fluctuation * fluctuation)
+        voltage = loop.command(k, t, x2_hat, wheel_speed)
         previous_qd = qd.copy()
         if jacobian is not None:
             jacobian.new_sample()
