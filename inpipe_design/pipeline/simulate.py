@@ -268,8 +268,13 @@ def _full_trace_of(trace: BatchTrace, b: int, v_ref: np.ndarray) -> dict:
 
 
 def simulate_scenarios(config: DesignConfig, setup: SimSetup, scenarios: list[Scenario], *,
-                       open_loop: bool = False) -> tuple[list[ScenarioResult], dict]:
-    """Run ``scenarios`` (batched by duration) on the closed loop ``setup`` and evaluate each against ``criteria``."""
+                       open_loop: bool = False, engine=None) -> tuple[list[ScenarioResult], dict]:
+    """Run ``scenarios`` (batched by duration) on the closed loop ``setup`` and evaluate each against ``criteria``.
+
+    ``engine(setup, batch, open_loop=...) -> BatchTrace`` integrates the plant: None is ``simulate_batch`` (the
+    Lagrangian model); ``inpipe_design.cosim`` passes its MuJoCo engine.
+    """
+    engine = simulate_batch if engine is None else engine
     criteria = config.criteria
     driver = motor_driver(config)
     results: list[ScenarioResult | None] = [None] * len(scenarios)
@@ -282,7 +287,7 @@ def simulate_scenarios(config: DesignConfig, setup: SimSetup, scenarios: list[Sc
         names = [scenarios[i].name for i in indices]
         label = f"{len(names)} scenario{'s' if len(names) != 1 else ''} ({', '.join(names)})"
         with sim_progress.stage(label, float(batch.duration)):
-            trace = simulate_batch(setup, batch, open_loop=open_loop)
+            trace = engine(setup, batch, open_loop=open_loop)
         integrator = trace.integrator
         v_ref = reference_velocity(trace, batch, setup.ramp_acceleration)
         for b, index in enumerate(indices):
@@ -302,15 +307,18 @@ def simulate_scenarios(config: DesignConfig, setup: SimSetup, scenarios: list[Sc
 
 def run_simulate(config: DesignConfig, drag: DragResult | None, dynamics: DynamicsResult, lqr: LqrDesign,
                  pid: PidDesign, battery: BatterySizing | None = None, *, scenarios: list[Scenario] | None = None,
-                 open_loop: bool = False, with_trace: bool = False) -> StepResult:
-    """The simulate step: every configured scenario (or ``scenarios``) and its pass/fail margins."""
+                 open_loop: bool = False, with_trace: bool = False, engine=None) -> StepResult:
+    """The simulate step: every configured scenario (or ``scenarios``) and its pass/fail margins.
+
+    ``engine``: the plant integrator (:func:`simulate_scenarios`); None, the Lagrangian model.
+    """
     scenarios = list(config.scenarios) if scenarios is None else scenarios
     if not scenarios:
         raise ConfigError("no scenarios to simulate: add a 'scenarios' list to the design (see configs/paper.yaml) "
                           "or give --phi0 --psi0 --velocity")
     setup = build_setup(config, drag=drag, dynamics=dynamics, lqr=lqr, pid=pid, battery=battery)
     corners = supply_limits(config, battery)
-    results, integrator = simulate_scenarios(config, setup, scenarios, open_loop=open_loop)
+    results, integrator = simulate_scenarios(config, setup, scenarios, open_loop=open_loop, engine=engine)
     entries = []
     for r in results:
         lim = corners[r.scenario.supply]
