@@ -19,7 +19,7 @@ list and checks every import, function-local ones too):
     layer 4: verify
     layer 5: plots
     layer 6: pipeline
-    layer 7: report
+    layer 7: report, cosim
     layer 8: sweep, optimize
     layer 9: api
     layer 10: cli

@@ -7,6 +7,7 @@ import typer
 from inpipe_design.cli import config_cmd
 from inpipe_design.cli.battery_cmd import battery
 from inpipe_design.cli.check_cmd import check
+from inpipe_design.cli.cosim_cmd import cosim
 from inpipe_design.cli.derive_cmd import derive
 from inpipe_design.cli.design_cmd import design
 from inpipe_design.cli.drag_cmd import drag
@@ -52,6 +53,7 @@ app.command("check")(check)
 app.command("pid")(pid)
 app.command("lqr")(lqr)
 app.command("simulate")(simulate)
+app.command("cosim")(cosim)
 app.command("derive")(derive)
 app.command("export")(export)
 

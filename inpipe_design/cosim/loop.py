@@ -34,6 +34,8 @@ __all__ = ["MujocoEngine", "motor_actuator_gains", "pitch_yaw_roll", "wheel_pres
 LOST_TILT = math.radians(60.0)
 #: A wheel without wall contact this long [s] ends the run (the Lagrangian's "wheel off the wall").
 LOST_CONTACT_TIME = 0.02
+#: Time the robot is held at its initial pose before t = 0 while the arms settle [s].
+HOLD_TIME = 0.05
 
 
 def motor_actuator_gains(motors: MotorElectrics) -> tuple[float, float]:
@@ -114,6 +116,16 @@ class MujocoEngine:
             data.qpos[3:7] = quat
             for i in range(3):
                 data.qpos[arm_q[i]] = beta[b, i] - beta0
+            # Held at the initial pose while the arms settle onto the wall (contacts loaded, the press measured
+            # from the first sample on): the body and the wheels are reset every step for HOLD_TIME.
+            held = data.qpos[0:7].copy()
+            for _ in range(int(round(HOLD_TIME / model.opt.timestep))):
+                mujoco.mj_step(model, data)
+                data.qpos[0:7] = held
+                data.qvel[0:6] = 0.0
+                data.qvel[wheel_v] = 0.0
+                data.qpos[wheel_q] = 0.0
+            data.time = 0.0
             mujoco.mj_forward(model, data)
             datas.append(data)
 

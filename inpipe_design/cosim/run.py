@@ -1,0 +1,68 @@
+"""Both engines over the same scenarios: the Lagrangian simulate step and its MuJoCo counterpart (docs/cosim.md).
+
+The scenarios, metrics and margins are the simulate step's (``pipeline.simulate.run_simulate``); only the plant
+integrator differs (``engine``). The comparison pairs each scenario's metrics of the two engines.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from inpipe_design.config.schema import DesignConfig
+from inpipe_design.cosim.loop import MujocoEngine
+from inpipe_design.cosim.mjcf import CosimModelOptions
+from inpipe_design.pipeline.result import StepResult
+from inpipe_design.pipeline.simulate import run_simulate
+
+__all__ = ["CosimRun", "COMPARED_METRICS", "run_cosim", "mujoco_engine"]
+
+#: Metrics put side by side (simulate's metric keys).
+COMPARED_METRICS = ("band_entry_time_s", "body_rate_envelope_deg_per_s", "velocity_settling_time_s",
+                    "velocity_steady_error", "peak_voltage_V", "driver_current_peak_A", "left_model_at_s")
+
+
+@dataclass
+class CosimRun:
+    lagrangian: StepResult
+    mujoco: StepResult
+    comparison: list[dict]
+
+    def to_json(self) -> dict:
+        return {"engines": {"lagrangian": self.lagrangian.to_json(), "mujoco": self.mujoco.to_json()},
+                "comparison": self.comparison}
+
+
+def mujoco_engine(config: DesignConfig, dynamics, options: CosimModelOptions = CosimModelOptions()) -> MujocoEngine:
+    """The MuJoCo engine of a design: its model parameters, wheel inertia and wall friction.
+
+    The wheel-wall friction is isotropic (it holds the wheels along and across their rolling direction, the
+    counterpart of ``dynamics.lateral_friction: true``) whatever the design's switch: the frictionless-lateral
+    counterpart (a free slide along the axle, ``build_mjcf(lateral_friction=False)``) does not yet hold the body
+    up (docs/cosim.md, unfinished), so the command does not offer it.
+    """
+    return MujocoEngine(dynamics.params, wheel_inertia=config.robot.inertia.wheel,
+                        friction=config.pipe.friction_coefficient, lateral_friction=True, options=options)
+
+
+def _finite(value):
+    return value if isinstance(value, (int, float)) and math.isfinite(value) else None
+
+
+def run_cosim(config: DesignConfig, done: dict, *, scenarios=None, open_loop: bool = False,
+              with_trace: bool = False, engine: MujocoEngine | None = None) -> CosimRun:
+    """Run the scenarios in both engines; ``done`` holds the upstream step results (``run_until``)."""
+    args = (config, done["drag"].payload, done["dynamics"].payload, done["lqr"].payload, done["pid"].payload,
+            done["battery"].payload)
+    lagrangian = run_simulate(*args, scenarios=scenarios, open_loop=open_loop, with_trace=with_trace)
+    engine = engine or mujoco_engine(config, done["dynamics"].payload)
+    mujoco = run_simulate(*args, scenarios=scenarios, open_loop=open_loop, with_trace=with_trace, engine=engine)
+    comparison = []
+    for lag, mj in zip(lagrangian.summary["scenarios"], mujoco.summary["scenarios"], strict=True):
+        row = {"name": lag["name"]}
+        for key in COMPARED_METRICS:
+            a, b = _finite(lag["metrics"].get(key)), _finite(mj["metrics"].get(key))
+            row[key] = {"lagrangian": a, "mujoco": b,
+                        "difference": (b - a) if a is not None and b is not None else None}
+        comparison.append(row)
+    return CosimRun(lagrangian, mujoco, comparison)
