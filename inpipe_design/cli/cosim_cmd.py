@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import math
+from typing import Annotated
+
+import typer
 
 from inpipe_design.cli.common import ConfigArg, DebugOpt, JsonOpt, OutOpt, SetOpt, emit, err, guarded, load
 from inpipe_design.cli.simulate_cmd import AngleOpt, DurationOpt, OpenLoopOpt, SpeedOpt, TraceOpt, adhoc_scenario
@@ -11,32 +14,40 @@ __all__ = ["cosim"]
 
 EXIT_BAD_INPUT = 2
 
+PivotOpt = Annotated[str, typer.Option(
+    help="MuJoCo body joint: 'axis' (the Lagrangian's coordinates: the pivot slides along the pipe axis, the body "
+         "pitches and yaws, no roll) or 'free' (the body floats on its arms, 6 DOF).")]
+
 
 def cosim(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = False, out: OutOpt = None,
           debug: DebugOpt = False, open_loop: OpenLoopOpt = False, phi0: AngleOpt = None, psi0: AngleOpt = None,
-          velocity: SpeedOpt = None, duration: DurationOpt = "10 s", trace: TraceOpt = False) -> None:
+          velocity: SpeedOpt = None, duration: DurationOpt = "10 s", trace: TraceOpt = False,
+          pivot: PivotOpt = "axis") -> None:
     """Co-simulate in MuJoCo: the same controller, observer and sensors on a multibody model with real contacts.
 
     Runs the scenarios of ``inpipe simulate`` in both engines (the Lagrangian model and MuJoCo) and prints them
     side by side; the margins (exit 1 when one fails) are the MuJoCo engine's.
     """
-    import typer
-
     try:
         import mujoco  # noqa: F401
     except ImportError:
         err("inpipe cosim needs MuJoCo: pip install 'inpipe-design[cosim]' (or pip install mujoco)")
         raise typer.Exit(EXIT_BAD_INPUT) from None
     with guarded(debug):
-        from inpipe_design.cosim.run import run_cosim
+        from inpipe_design.cosim.mjcf import CosimModelOptions
+        from inpipe_design.cosim.run import mujoco_engine, run_cosim
+        from inpipe_design.errors import ConfigError
         from inpipe_design.pipeline.design import run_until
         from inpipe_design.pipeline.result import StepResult
 
+        if pivot not in ("axis", "free"):
+            raise ConfigError(f"--pivot = {pivot!r}: allowed 'axis' or 'free'")
         cfg = load(config, set_)
         scenario = adhoc_scenario(phi0, psi0, velocity, duration)
         done = run_until(cfg, "simulate", include_last=False)
+        engine = mujoco_engine(cfg, done["dynamics"].payload, CosimModelOptions(pivot=pivot))
         run = run_cosim(cfg, done, scenarios=[scenario] if scenario else None, open_loop=open_loop,
-                        with_trace=trace)
+                        with_trace=trace, engine=engine)
         document = {"design": cfg.name, **run.to_json()}
         lag, mj = run.lagrangian, run.mujoco
         pairs = [(a.scenario.name, a.trace, b.trace)
@@ -58,8 +69,9 @@ def cosim(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = Fals
             lines = [f"Co-simulation of '{cfg.name}': Lagrangian model vs MuJoCo {integ['mujoco_version']}"
                      + (" (OPEN LOOP, motors coasting)" if open_loop else ""),
                      f"MuJoCo: dt {integ['timestep_s']:.3g} s ({integ['steps_per_sample']} steps per control sample), "
-                     f"{integ['integrator']}, {integ['wall_segments']} wall boxes, wheel-wall friction "
-                     f"{integ['friction_coefficient']:.3g} along and across the rolling direction",
+                     f"{integ['integrator']}, {integ['wall_segments']} wall boxes, pivot {integ['pivot']}, wheel-wall "
+                     f"friction {integ['friction_coefficient']:.3g} along the rolling direction, "
+                     f"{integ['lateral_friction_coefficient']:.3g} across it",
                      f"Lagrangian: {lag.summary['integrator'].get('method')}, lateral wheel friction "
                      f"{'on' if done['dynamics'].payload.params.lateral_friction_coefficient else 'off'} "
                      "(dynamics.lateral_friction)", ""]

@@ -102,6 +102,10 @@ class MujocoEngine:
             model.actuator_gainprm[:, 0] = 0.0
             model.actuator_biasprm[:, 2] = 0.0
         body = model.body("body").id
+        # The body's own coordinates (free joint: 7 qpos, 6 dofs; axis pivot: x, phi, psi).
+        free = o.pivot == "free"
+        body_qpos = slice(0, 7 if free else 3)
+        body_dofs = slice(0, 6 if free else 3)
         arm_q = [model.jnt_qposadr[model.joint(f"arm{i}").id] for i in range(3)]
         wheel_q = [model.jnt_qposadr[model.joint(f"wheel{i}").id] for i in range(3)]
         wheel_v = [model.jnt_dofadr[model.joint(f"wheel{i}").id] for i in range(3)]
@@ -111,18 +115,21 @@ class MujocoEngine:
         datas = []
         for b in range(B):
             data = mujoco.MjData(model)
-            quat = np.zeros(4)
-            mujoco.mju_mat2Quat(quat, rotation_pitch_yaw_matrix(runs.phi0[b], runs.psi0[b]).ravel())
-            data.qpos[3:7] = quat
+            if free:
+                quat = np.zeros(4)
+                mujoco.mju_mat2Quat(quat, rotation_pitch_yaw_matrix(runs.phi0[b], runs.psi0[b]).ravel())
+                data.qpos[3:7] = quat
+            else:
+                data.qpos[1:3] = runs.phi0[b], runs.psi0[b]
             for i in range(3):
                 data.qpos[arm_q[i]] = beta[b, i] - beta0
             # Held at the initial pose while the arms settle onto the wall (contacts loaded, the press measured
             # from the first sample on): the body and the wheels are reset every step for HOLD_TIME.
-            held = data.qpos[0:7].copy()
+            held = data.qpos[body_qpos].copy()
             for _ in range(int(round(HOLD_TIME / model.opt.timestep))):
                 mujoco.mj_step(model, data)
-                data.qpos[0:7] = held
-                data.qvel[0:6] = 0.0
+                data.qpos[body_qpos] = held
+                data.qvel[body_dofs] = 0.0
                 data.qvel[wheel_v] = 0.0
                 data.qpos[wheel_q] = 0.0
             data.time = 0.0
@@ -136,6 +143,7 @@ class MujocoEngine:
         alive = np.ones(B, bool)
         lost_time = np.full(B, np.nan)
         no_contact = np.zeros((B, 3))
+        velocity = np.zeros(6)
         record = {k: [] for k in ("t", "q", "qd", "voltage", "current", "torque", "body_rate", "estimate",
                                   "velocity_estimate", "normal_force", "drag_force")}
         for k in range(steps + 1):
@@ -151,10 +159,12 @@ class MujocoEngine:
             for b, data in enumerate(datas):
                 R[b] = data.xmat[body].reshape(3, 3)
                 phi, psi, _ = pitch_yaw_roll(R[b])
-                rate[b] = data.qvel[3:6]
-                v_lin[b] = data.qvel[0:3]
-                q[b] = (data.qpos[0], phi, psi)
-                qd[b] = (data.qvel[0], rate[b, 0] * math.sin(psi) + rate[b, 1] * math.cos(psi), rate[b, 2])
+                mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_XBODY, body, velocity, 1)
+                rate[b] = velocity[0:3]  # body axes
+                mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_XBODY, body, velocity, 0)
+                v_lin[b] = velocity[3:6]  # world axes, at the body's origin (the pivot)
+                q[b] = (data.xpos[body][0], phi, psi)
+                qd[b] = (v_lin[b, 0], rate[b, 0] * math.sin(psi) + rate[b, 1] * math.cos(psi), rate[b, 2])
                 theta[b] = data.qpos[wheel_q]
                 theta_dot[b] = data.qvel[wheel_v]
                 press[b] = wheel_presses(model, data, wheel_geoms)
@@ -196,8 +206,10 @@ class MujocoEngine:
                       "sample_time_s": ts, "motor_electrics": motors.model, "batch_size": B,
                       "wall_segments": o.segments, "contact_solref": [o.contact_timeconst, 1.0],
                       "contact_solimp": o.contact_solimp, "friction_coefficient": self.friction,
-                      "lateral_friction": self.lateral_friction, "arm_mass_kg": o.arm_mass,
-                      "wheel_mass_kg": o.wheel_mass, "rtol": math.nan, "atol": math.nan,
+                      "lateral_friction": self.lateral_friction,
+                      "lateral_friction_coefficient": (self.friction if self.lateral_friction
+                                                       else o.lateral_friction_off), "arm_mass_kg": o.arm_mass,
+                      "wheel_mass_kg": o.wheel_mass, "pivot": o.pivot, "rtol": math.nan, "atol": math.nan,
                       "hold": "zero-order hold of the voltages over each sample",
                       "computation_delay_samples": int(setup.computation_delay), "runs_lost": int(np.sum(~alive))}
         return BatchTrace(integrator=integrator, lost_time=lost_time, **arrays)

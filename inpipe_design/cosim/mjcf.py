@@ -18,9 +18,12 @@ n = -sin b e_x + cos b e_r), the wheel centre W = O + l e. The arm joint angle i
 * Arms: hinge about w at O, a thin rod of mass m_arm (not configured: the Lagrangian's arm is massless; a small
   default, docs/cosim.md).
 * Wheels: a sphere of radius R_w (the Lagrangian's crowned wheel: the contact on the radial line through the
-  centre) on a hinge about w with damping c_w and armature I_e - I_wheel. With the lateral friction off the wheel
-  also slides freely along its axle (a slide joint with a weak centring spring): the wall's friction then holds
-  only the rolling direction, the counterpart of ``dynamics.lateral_friction: false``.
+  centre) on a hinge about w with damping c_w and armature I_e - I_wheel.
+* Wheel-wall friction: explicit contact pairs, anisotropic. The contact frame of a sphere on a box face is MuJoCo's
+  default frame of the face normal (``mju_makeFrame``): for a radial normal (0, cos, sin) its first tangent is the
+  circumferential direction and its second the pipe axis (tests/cosim_test.py checks this), so the pair friction
+  (mu_lateral, mu, ...) puts mu along the rolling direction and mu_lateral across it: mu with
+  ``dynamics.lateral_friction`` on, ~0 (1e-4) with it off, the counterpart of the toolkit's switch.
 * Springs: spatial tendons A-B with stiffness K and spring length s0.
 * Pipe wall: a closed ring of ``segments`` thin boxes whose inner faces are tangent to the circle of radius H,
   one face centred on each wheel's station; friction mu on the wheel-wall pairs only (nothing else collides).
@@ -51,8 +54,13 @@ class CosimModelOptions:
     timestep: float = 2.5e-4            # s
     contact_timeconst: float = 0.002    # s, solref[0] of the wheel-wall contact
     contact_solimp: str = "0.99 0.999 0.0002"  # stiff: ~0.1 mm penetration at 200 N (the arm angle moves < 0.1 %)
-    lateral_slide_stiffness: float = 100.0  # N/m, centring spring of the free lateral slide (friction off)
+    pair_span_deg: float = 45.0         # wall boxes each wheel can touch: +/- this about its station [deg]
+    lateral_friction_off: float = 1e-4  # across the rolling direction with dynamics.lateral_friction off [-]
     integrator: str = "implicitfast"
+    #: ``free``: the body floats on its arms (6 DOF, the real robot); ``axis``: the Lagrangian's coordinates, the pivot
+    #: (the hinge plane's centre) slides along the pipe axis, the body pitches about world Y and yaws about its own
+    #: z (R = R_Y(phi) R_Z(psi)) and neither rolls nor leaves the axis (a slide and two hinges).
+    pivot: str = "axis"
 
 
 @dataclass(frozen=True)
@@ -165,22 +173,18 @@ def build_mjcf(params: ModelParameters, *, wheel_inertia: float, friction: float
         walls.append(f'    <geom name="wall{k}" type="box" size="{_vec([half_length, half_width, th / 2])}" '
                      f'pos="{_vec(centre)}" xyaxes="1 0 0 {_vec(y_axis)}" class="wall"/>')
 
-    slide_damping = 2.0 * math.sqrt(o.lateral_slide_stiffness * m_wheel)
     arms = []
     wheel_joint = f'damping="{p.wheel_damping:.10g}" armature="{armature:.10g}"'
     for i, (g, (arm_centre, rod)) in enumerate(zip(modules, arm_inertia, strict=True)):
         wheel_inertia_matrix = (0.6 * wheel_inertia * (np.eye(3) - np.outer(g.axis, g.axis))
                                 + wheel_inertia * np.outer(g.axis, g.axis))
-        slide = ("" if lateral_friction else
-                 f'          <joint name="slide{i}" type="slide" axis="{_vec(g.axis)}" '
-                 f'stiffness="{o.lateral_slide_stiffness:.6g}" damping="{slide_damping:.6g}"/>\n')
         arms.append(f"""      <body name="arm{i}" pos="0 0 0">
         <joint name="arm{i}" type="hinge" pos="{_vec(g.hinge)}" axis="{_vec(g.axis)}"/>
         <inertial pos="{_vec(arm_centre)}" mass="{m_arm:.6g}" fullinertia="{_full_inertia(rod)}"/>
         <geom type="capsule" fromto="{_vec(g.hinge)} {_vec(g.wheel)}" size="0.004" class="visual"/>
         <site name="anchor_arm{i}" pos="{_vec(g.anchor_arm)}" size="0.003"/>
         <body name="wheel{i}" pos="{_vec(g.wheel)}">
-{slide}          <joint name="wheel{i}" type="hinge" axis="{_vec(g.axis)}" {wheel_joint}/>
+          <joint name="wheel{i}" type="hinge" axis="{_vec(g.axis)}" {wheel_joint}/>
           <inertial pos="0 0 0" mass="{m_wheel:.6g}" fullinertia="{_full_inertia(wheel_inertia_matrix)}"/>
           <geom name="wheel{i}" type="sphere" size="{p.wheel_radius:.10g}" class="wheel"/>
         </body>
@@ -195,9 +199,23 @@ def build_mjcf(params: ModelParameters, *, wheel_inertia: float, friction: float
     actuators = "\n".join(
         f'    <general name="motor{i}" joint="wheel{i}" gainprm="{motor_gain:.10g}" biastype="affine" '
         f'biasprm="0 0 {motor_velocity_gain:.10g}" ctrllimited="false"/>' for i in range(3))
+    if o.pivot == "free":
+        body_joints = '      <freejoint name="body"/>'
+    elif o.pivot == "axis":
+        body_joints = ('      <joint name="body_x" type="slide" axis="1 0 0"/>\n'
+                       '      <joint name="body_phi" type="hinge" axis="0 1 0"/>\n'
+                       '      <joint name="body_psi" type="hinge" axis="0 0 1"/>')
+    else:
+        raise ValueError(f"pivot = {o.pivot!r}: 'free' or 'axis'")
     gravity = (p.gravity if gravity else 0.0) * np.array([-math.sin(p.inclination), 0.0, -math.cos(p.inclination)])
-    contact = (f'condim="3" friction="{friction:.6g} 0 0" solref="{o.contact_timeconst:.6g} 1" '
-               f'solimp="{o.contact_solimp}"')
+    # First tangent circumferential (across the rolling), second axial (along it): module docstring.
+    mu_lateral = friction if lateral_friction else o.lateral_friction_off
+    contact = (f'condim="3" friction="{mu_lateral:.6g} {friction:.6g} 0 0 0" '
+               f'solref="{o.contact_timeconst:.6g} 1" solimp="{o.contact_solimp}"')
+    # Each wheel meets the boxes within +/- pair_span of its station (the body rolls far less about the axis).
+    span = int(round(math.radians(o.pair_span_deg) / (2.0 * math.pi / n_seg)))
+    pairs = "\n".join(f'    <pair geom1="wheel{i}" geom2="wall{(station + j) % n_seg}" {contact}/>'
+                       for i, station in enumerate((0, n_seg // 3, 2 * n_seg // 3)) for j in range(-span, span + 1))
     equality = ("  <equality>\n" + "\n".join(f'    <joint joint1="wheel{i}"/>' for i in range(3))
                 + "\n  </equality>\n") if lock_wheels else ""
     return f"""<mujoco model="inpipe-robot">
@@ -205,10 +223,10 @@ def build_mjcf(params: ModelParameters, *, wheel_inertia: float, friction: float
   <option timestep="{o.timestep:.6g}" gravity="{_vec(gravity)}" integrator="{o.integrator}" cone="elliptic"/>
   <default>
     <default class="wall">
-      <geom contype="0" conaffinity="1" {contact}/>
+      <geom contype="0" conaffinity="0"/>
     </default>
     <default class="wheel">
-      <geom contype="1" conaffinity="0" {contact}/>
+      <geom contype="0" conaffinity="0"/>
     </default>
     <default class="visual">
       <geom contype="0" conaffinity="0" mass="0"/>
@@ -217,7 +235,7 @@ def build_mjcf(params: ModelParameters, *, wheel_inertia: float, friction: float
   <worldbody>
 {chr(10).join(walls)}
     <body name="body" pos="0 0 0">
-      <freejoint name="body"/>
+{body_joints}
       <inertial pos="{_vec(body_com)}" mass="{m_body:.10g}" fullinertia="{_full_inertia(body_inertia)}"/>
       <geom type="cylinder" size="{p.hinge_radius:.6g} 0.05" euler="0 1.5707963 0" class="visual"/>
       <site name="imu" pos="0 0 0" size="0.005"/>
@@ -225,6 +243,9 @@ def build_mjcf(params: ModelParameters, *, wheel_inertia: float, friction: float
 {chr(10).join(arms)}
     </body>
   </worldbody>
+  <contact>
+{pairs}
+  </contact>
 {equality}  <tendon>
 {tendons}
   </tendon>

@@ -34,15 +34,12 @@ class CosimRun:
 
 
 def mujoco_engine(config: DesignConfig, dynamics, options: CosimModelOptions = CosimModelOptions()) -> MujocoEngine:
-    """The MuJoCo engine of a design: its model parameters, wheel inertia and wall friction.
-
-    The wheel-wall friction is isotropic (it holds the wheels along and across their rolling direction, the
-    counterpart of ``dynamics.lateral_friction: true``) whatever the design's switch: the frictionless-lateral
-    counterpart (a free slide along the axle, ``build_mjcf(lateral_friction=False)``) does not yet hold the body
-    up (docs/cosim.md, unfinished), so the command does not offer it.
-    """
-    return MujocoEngine(dynamics.params, wheel_inertia=config.robot.inertia.wheel,
-                        friction=config.pipe.friction_coefficient, lateral_friction=True, options=options)
+    """The MuJoCo engine of a design: its model parameters, wheel inertia, wall friction and the lateral friction
+    switch (the dynamics step sets mu_c = ``pipe.friction_coefficient`` when ``dynamics.lateral_friction`` is on,
+    else 0; MuJoCo's wheel-wall pairs then get that coefficient across the rolling direction, docs/cosim.md)."""
+    params = dynamics.params
+    return MujocoEngine(params, wheel_inertia=config.robot.inertia.wheel, friction=config.pipe.friction_coefficient,
+                        lateral_friction=bool(params.lateral_friction_coefficient > 0.0), options=options)
 
 
 def _finite(value):
