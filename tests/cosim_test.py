@@ -15,7 +15,7 @@ mujoco = pytest.importorskip("mujoco")
 from inpipe_design.calc.geometry import arm_angle, spring_length, wall_normal_force  # noqa: E402
 from inpipe_design.cli.common import load  # noqa: E402
 from inpipe_design.cosim.loop import wheel_presses  # noqa: E402
-from inpipe_design.cosim.mjcf import build_mjcf  # noqa: E402
+from inpipe_design.cosim.mjcf import CosimModelOptions, build_mjcf  # noqa: E402
 from inpipe_design.pipeline.design import run_until  # noqa: E402
 
 
@@ -27,10 +27,11 @@ def design():
 
 
 def _at_rest(config, params, radius, gravity=True, seconds=1.0):
+    """The robot at rest, wheels locked, its body floating on the arms (pivot free: the wheels carry the weight)."""
     p = params.with_(pipe_radius=radius)
     xml = build_mjcf(p, wheel_inertia=config.robot.inertia.wheel, friction=config.pipe.friction_coefficient,
                      lateral_friction=True, motor_gain=0.0, motor_velocity_gain=0.0, x_range=(-0.5, 0.5),
-                     lock_wheels=True, gravity=gravity)
+                     lock_wheels=True, gravity=gravity, options=CosimModelOptions(pivot="free"))
     model = mujoco.MjModel.from_xml_string(xml)
     data = mujoco.MjData(model)
     mujoco.mj_step(model, data, nstep=int(seconds / model.opt.timestep))
@@ -80,14 +81,15 @@ def test_static_press_with_gravity(design, which):
     config, params = design
     p, model, data, presses = _at_rest(config, params, getattr(config.pipe, which))
     assert presses.mean() == pytest.approx(_spring_press(p), rel=0.05)
+    wheels = {model.geom(f"wheel{i}").id for i in range(3)}
     vertical = 0.0
     force = np.zeros(6)
     for c in range(data.ncon):
         mujoco.mj_contactForce(model, data, c, force)
-        frame = data.contact[c].frame.reshape(3, 3)
-        world = frame.T @ force[:3]  # on geom2 (the wheel: walls come first)
-        vertical += world[2] if data.contact[c].geom2 >= 96 else -world[2]
-    assert abs(vertical) == pytest.approx(p.mass * p.gravity, rel=0.01)
+        contact = data.contact[c]
+        world = contact.frame.reshape(3, 3).T @ force[:3]  # the force geom1 exerts on geom2, world axes
+        vertical += world[2] if contact.geom2 in wheels else -world[2]
+    assert vertical == pytest.approx(p.mass * p.gravity, rel=0.01)
 
 
 def test_cosim_command_json_and_bad_input(tmp_path):
@@ -102,3 +104,82 @@ def test_cosim_command_json_and_bad_input(tmp_path):
         assert trace["phi_deg"][0] == pytest.approx(-4.0)
     bad = subprocess.run([*args[:5], "-4", *args[6:]], capture_output=True, text=True)
     assert bad.returncode == 2 and "--phi0" in bad.stderr and "Traceback" not in bad.stderr
+
+
+# --- open loop: tilt growth against the linearization ------------------------------------------------------------
+
+def _setup(config):
+    from inpipe_design.pipeline.simulate import build_setup
+
+    done = run_until(config, "simulate", include_last=False)
+    setup = build_setup(config, drag=done["drag"].payload, dynamics=done["dynamics"].payload,
+                        lqr=done["lqr"].payload, pid=done["pid"].payload, battery=done["battery"].payload)
+    return done, setup
+
+
+def _growth_rate(t, tilt_deg, low=1.0, high=8.0):
+    """Exponential growth rate [1/s] of |tilt| fitted between ``low`` and ``high`` deg."""
+    tilt = np.abs(np.asarray(tilt_deg))
+    keep = np.isfinite(tilt) & (tilt > low) & (tilt < high)
+    assert keep.sum() >= 5, "the tilt did not grow through the fit window"
+    return float(np.polyfit(np.asarray(t)[keep], np.log(tilt[keep]), 1)[0])
+
+
+@pytest.mark.parametrize("lateral", [False, True])
+def test_open_loop_tilt_growth(lateral):
+    """From 0.5 deg, motors coasting: without lateral friction MuJoCo's tilt grows at the largest eigenvalue of A2
+    (within 20 %); with it, both MuJoCo and the toolkit's model hold the tilt (A2's largest eigenvalue is then
+    ~0.03 1/s: less than 0.1 deg in 0.4 s)."""
+    from inpipe_design.cosim.run import mujoco_engine
+    from inpipe_design.sim.closed_loop import RunBatch, simulate_batch
+
+    config = load(None, [f"dynamics.lateral_friction={'true' if lateral else 'false'}"])
+    done, setup = _setup(config)
+    runs = RunBatch.of(np.radians([0.5]), [0.0], [0.0], 0.4, drag_enabled=False)
+    trace = mujoco_engine(config, done["dynamics"].payload)(setup, runs, open_loop=True)
+    eigenvalue = float(np.max(np.linalg.eigvals(done["dynamics"].payload.linearization.A2).real))
+    phi = np.degrees(trace.q[:, 0, 1])
+    if not lateral:
+        assert _growth_rate(trace.t, phi) == pytest.approx(eigenvalue, rel=0.20)
+    else:
+        lagrangian = simulate_batch(setup, runs, open_loop=True)
+        assert eigenvalue < 0.1
+        assert np.nanmax(np.abs(phi - 0.5)) < 0.1
+        assert np.nanmax(np.abs(np.degrees(lagrangian.q[:, 0, 1]) - 0.5)) < 0.1
+
+
+# --- closed loop: the paper's experiments in both engines ------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def experiments():
+    from inpipe_design.cosim.run import run_cosim
+
+    config = load(None, None)
+    done = run_until(config, "simulate", include_last=False)
+    scenarios = [s.model_copy(update={"duration": 4.0}) for s in config.scenarios
+                 if s.name in ("exp-1", "exp-2", "exp-3", "exp-4")]
+    return config, run_cosim(config, done, scenarios=scenarios)
+
+
+@pytest.mark.parametrize("name", ["exp-1", "exp-3", "exp-4"])
+def test_closed_loop_experiments_agree(experiments, name):
+    """Both engines bring the body into the +/-2 deg band within the paper's 2 s, MuJoCo at most 0.25 s later
+    or earlier (docs/cosim.md: 50 control samples), and both keep the body rates inside the paper's 4 deg/s."""
+    config, run = experiments
+    row = next(r for r in run.comparison if r["name"] == name)
+    entry, rate = row["band_entry_time_s"], row["body_rate_envelope_deg_per_s"]
+    limit_entry = config.criteria.max_band_entry_time
+    limit_rate = math.degrees(config.criteria.max_body_rate)
+    for engine in ("lagrangian", "mujoco"):
+        assert entry[engine] is not None and entry[engine] < limit_entry
+        assert rate[engine] is not None and rate[engine] < limit_rate
+    assert abs(entry["mujoco"] - entry["lagrangian"]) < 0.25
+
+
+def test_experiment_2_what_mujoco_shows(experiments):
+    """Experiment 2 (-14, -11) deg: the Lagrangian recovers; MuJoCo saturates the motors and loses the body
+    within half a second (docs/cosim.md)."""
+    _, run = experiments
+    row = next(r for r in run.comparison if r["name"] == "exp-2")
+    assert row["band_entry_time_s"]["lagrangian"] is not None
+    assert row["left_model_at_s"]["mujoco"] is not None and row["left_model_at_s"]["mujoco"] < 0.5
