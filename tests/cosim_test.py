@@ -183,3 +183,15 @@ def test_experiment_2_what_mujoco_shows(experiments):
     row = next(r for r in run.comparison if r["name"] == "exp-2")
     assert row["band_entry_time_s"]["lagrangian"] is not None
     assert row["left_model_at_s"]["mujoco"] is not None and row["left_model_at_s"]["mujoco"] < 0.5
+
+
+def test_contact_frame_puts_the_lateral_friction_across_the_rolling(design):
+    """The anisotropic pair friction relies on MuJoCo's contact frame of a radial normal: first tangent
+    circumferential (mu_lat), second along the pipe axis (mu). Checked on the three contacts at rest."""
+    config, params = design
+    _, model, data, _ = _at_rest(config, params, config.pipe.radius, gravity=False, seconds=0.05)
+    assert data.ncon >= 3
+    for c in range(data.ncon):
+        normal, tangent1, tangent2 = data.contact[c].frame.reshape(3, 3)
+        assert abs(normal[0]) < 1e-6 and abs(tangent1[0]) < 1e-6   # both across the axis
+        assert abs(abs(tangent2[0]) - 1.0) < 1e-6                    # along the pipe axis
