@@ -104,6 +104,8 @@ def test_cosim_command_json_and_bad_input(tmp_path):
         assert trace["phi_deg"][0] == pytest.approx(-4.0)
     bad = subprocess.run([*args[:5], "-4", *args[6:]], capture_output=True, text=True)
     assert bad.returncode == 2 and "--phi0" in bad.stderr and "Traceback" not in bad.stderr
+    unknown = subprocess.run([*args[:4], "--scenario", "exp-9"], capture_output=True, text=True)
+    assert unknown.returncode == 2 and "--scenario" in unknown.stderr and "exp-1" in unknown.stderr
 
 
 # --- open loop: tilt growth against the linearization ------------------------------------------------------------

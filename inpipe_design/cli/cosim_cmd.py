@@ -14,6 +14,8 @@ __all__ = ["cosim"]
 
 EXIT_BAD_INPUT = 2
 
+ScenarioOpt = Annotated[list[str] | None, typer.Option(
+    "--scenario", help="Run only this configured scenario (repeatable), e.g. --scenario exp-1.", show_default=False)]
 PivotOpt = Annotated[str, typer.Option(
     help="MuJoCo body joint: 'axis' (the Lagrangian's coordinates: the pivot slides along the pipe axis, the body "
          "pitches and yaws, no roll) or 'free' (the body floats on its arms, 6 DOF).")]
@@ -22,7 +24,7 @@ PivotOpt = Annotated[str, typer.Option(
 def cosim(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = False, out: OutOpt = None,
           debug: DebugOpt = False, open_loop: OpenLoopOpt = False, phi0: AngleOpt = None, psi0: AngleOpt = None,
           velocity: SpeedOpt = None, duration: DurationOpt = "10 s", trace: TraceOpt = False,
-          pivot: PivotOpt = "axis") -> None:
+          pivot: PivotOpt = "axis", scenario_names: ScenarioOpt = None) -> None:
     """Co-simulate in MuJoCo: the same controller, observer and sensors on a multibody model with real contacts.
 
     Runs the scenarios of ``inpipe simulate`` in both engines (the Lagrangian model and MuJoCo) and prints them
@@ -44,9 +46,17 @@ def cosim(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = Fals
             raise ConfigError(f"--pivot = {pivot!r}: allowed 'axis' or 'free'")
         cfg = load(config, set_)
         scenario = adhoc_scenario(phi0, psi0, velocity, duration)
+        chosen = [scenario] if scenario else None
+        if scenario_names:
+            by_name = {s.name: s for s in cfg.scenarios}
+            unknown = [n for n in scenario_names if n not in by_name]
+            if unknown:
+                raise ConfigError(f"--scenario = {unknown[0]!r}: not a scenario of the design; allowed: "
+                                  f"{', '.join(by_name) or 'none'}")
+            chosen = [*(chosen or []), *(by_name[n] for n in scenario_names)]
         done = run_until(cfg, "simulate", include_last=False)
         engine = mujoco_engine(cfg, done["dynamics"].payload, CosimModelOptions(pivot=pivot))
-        run = run_cosim(cfg, done, scenarios=[scenario] if scenario else None, open_loop=open_loop,
+        run = run_cosim(cfg, done, scenarios=chosen, open_loop=open_loop,
                         with_trace=trace, engine=engine)
         document = {"design": cfg.name, **run.to_json()}
         lag, mj = run.lagrangian, run.mujoco
