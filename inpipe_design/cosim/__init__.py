@@ -1,0 +1,5 @@
+"""MuJoCo co-simulation (docs/cosim.md).
+
+mjcf: the MJCF model; loop: the MuJoCo engine under the shared controller; run: both engines over the simulate
+step's scenarios.
+"""
