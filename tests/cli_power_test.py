@@ -81,8 +81,8 @@ def test_motor_command(cli, tmp_cache):
     (("battery", "--set", "motor.model=dcx99"), 2, "motor.model"),
     (("battery", "--set", "battery.model=''"), 2, "battery.model is empty"),
     (("battery", "--set", "battery.case_height=10 mm"), 2, "no candidate battery fits"),
-    (("battery", "--set", "battery.model=ncr18650b_3s3p", "--set", "flow.robot_speed=1 m/s"), 2,
-     "battery voltage below"),
+    (("battery", "--set", "battery.model=ncr18650b_3s3p", "--set", "flow.robot_speed=1 m/s"), 1,
+     "battery.voltage"),
     (("battery", "--set", "battery.target_duration=100 h"), 1, "battery.duration"),
     (("drag", "--set", "flow.temperature=60 degC"), 2, "flow.temperature"),
 ])

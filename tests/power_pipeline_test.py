@@ -68,12 +68,47 @@ def test_no_pack_fits_the_case_is_infeasible(paper_config):
         run_until(config, "battery")
 
 
-def test_battery_voltage_below_the_motors_need(paper_config):
+def test_battery_voltage_below_the_motors_need_fails_the_margin(paper_config):
+    """The voltage is a selection constraint, not a pre-filter: the pack is still selected and its margin fails."""
     config = paper_config.model_copy(deep=True)
-    config.battery.model = "ncr18650b_3s3p"   # 10.8 V
-    config.flow.robot_speed = 1.0             # back-EMF + bridge drop above 10.8 V
-    with pytest.raises(InfeasibleDesignError, match="battery voltage below what the motors need"):
-        run_until(config, "battery")
+    config.battery.model = "ncr18650b_3s3p"   # 10.8 V nominal, 7.5 V at its 3 x 2.5 V cut-off
+    config.flow.robot_speed = 1.0             # back-EMF + bridge drop about 11.6 V, above even 10.8 V
+    result = run_until(config, "battery")["battery"]
+    margins = {m.name: m for m in result.margins}
+    assert not margins["battery.voltage"].passed
+    # checked at the end of discharge: the cut-off voltage minus the sag, below 7.5 V
+    assert margins["battery.voltage"].value == pytest.approx(result.summary["supply_voltage_end_of_discharge_V"])
+    assert margins["battery.voltage"].value < 7.5
+    assert "closest, ncr18650b_3s3p" in margins["battery.voltage"].cause
+    assert result.summary["selection_constraints_met"] is False
+    assert "falls short" in result.summary["convergence_reason"]
+
+
+def test_selection_prefers_a_pack_that_meets_the_constraints(paper_config):
+    """Hand check: at 0.5 m/s the bridges need v_m + V_drop; a 3S pack at its 7.5 V cut-off gives less once the drop
+    is large (a 3.3 V drop, as the L298N's), the 4S3P pack (10 V cut-off) more, so the loop picks the 4S pack."""
+    config = paper_config.model_copy(deep=True)
+    config.motor.driver = "st_l298n"
+    result = run_until(config, "battery")["battery"]
+    need = result.summary["supply_voltage_required_V"]
+    assert 7.5 < need < 10.0
+    assert result.summary["battery"]["name"] == "ncr18650b_4s3p"
+    assert result.summary["selection_constraints_met"] is True
+    assert result.passed
+    three_s = [r for r in result.summary["rejected_packs"] if r["battery"] == "ncr18650b_3s3p"]
+    assert three_s and "at the end of discharge is below" in three_s[0]["reason"]
+
+
+def test_battery_current_above_the_rating_fails_the_margin(paper_config):
+    """A 3S1P NCR18650B pack is rated 4.87 A (one cell); 5 A of electronics alone exceed it."""
+    config = paper_config.model_copy(deep=True)
+    config.battery.model = "ncr18650b_3s1p"
+    config.battery.electronics_current = 5.0
+    config.battery.target_duration = 60.0
+    result = run_until(config, "battery")["battery"]
+    failed = [m.name for m in result.margins if not m.passed]
+    assert failed == ["battery.current"]
+    assert result.summary["current_end_of_discharge_A"] > 5.0
 
 
 def test_unreachable_duration_fails_the_margin_and_terminates(paper_config):
@@ -108,7 +143,10 @@ def test_paper_pack_voltage_budget_by_hand():
     # V = V_oc - R (P / V + I_c): the larger root of V^2 - (V_oc - R I_c) V + R P = 0.
     from inpipe_design.config import load_config
 
-    published = load_config(Path(__file__).resolve().parents[1] / "configs" / "paper-as-published.yaml")
+    # The pack is pinned: with the L298's drop no 3S pack meets the voltage at its cut-off, so the selection itself
+    # now takes the 4S3P pack (test_selection_prefers_a_pack_that_meets_the_constraints); the hand check is on 3S3P.
+    published = load_config(Path(__file__).resolve().parents[1] / "configs" / "paper-as-published.yaml",
+                            ["battery.model=ncr18650b_3s3p"])
     results = run_until(published, "motor")
     battery, motor = results["battery"], results["motor"]
     s = battery.summary

@@ -24,6 +24,7 @@ _EXPORTS: dict[str, str] = {
     "SupplyPoint": "battery",
     "loaded_supply": "battery",
     "screen_packs": "battery",
+    "PackScreening": "battery",
     "BatteryPack": "battery",
     "pack_from_cells": "battery",
     "eq18_capacity": "battery",

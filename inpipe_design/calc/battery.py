@@ -30,6 +30,7 @@ __all__ = [
     "SupplyPoint",
     "loaded_supply",
     "screen_packs",
+    "PackScreening",
     "BatteryPack",
     "pack_from_cells",
     "eq18_capacity",
@@ -467,16 +468,42 @@ def loaded_supply(open_circuit_voltage, internal_resistance, *, number_of_motors
     return SupplyPoint(v_oc, r, v, current(v), tuple(rows), False)
 
 
-def screen_packs(packs: Sequence[BatteryPack], *, case: Sequence[float], required_voltage: float,
-                 current_for: Callable[[BatteryPack], float], voltage_key: str = "battery.candidates",
-                 voltage_detail: str = "",
-                 voltage_for: Callable[[BatteryPack], float] | None = None) -> tuple[list[BatteryPack], list[dict]]:
-    """The packs the Fig. 10 loop may choose from, and why the others were left out.
+@dataclass(frozen=True)
+class PackScreening:
+    """The packs the Fig. 10 loop may choose from (:func:`screen_packs`) and why the others were left out.
 
-    A pack qualifies when it fits the case (length, width, height [m]), gives at least ``required_voltage``
-    [V] (``voltage_detail`` says how it is made up) at its terminals under the load (``voltage_for(pack)``,
-    default its nominal voltage) and can deliver ``current_for(pack)`` [A]. Raises
-    :class:`InfeasibleDesignError` when none does, naming the first constraint that every pack fails.
+    Parameters
+    ----------
+    candidates : list of BatteryPack
+        The packs that fit the case and meet the voltage and current constraints; when none meets them, the one
+        pack that comes closest (``constraints_met`` False).
+    rejected : list of dict
+        ``{battery, reason}`` for each pack left out.
+    constraints_met : bool
+        True when ``candidates`` meet the voltage and current constraints; False when none does and the closest
+        pack is taken (its ``battery.voltage`` or ``battery.current`` margin then fails).
+    shortfall : str, optional
+        Why no pack meets the constraints (empty when they are met): the closest pack and its worst constraint.
+    """
+
+    candidates: list[BatteryPack]
+    rejected: list[dict]
+    constraints_met: bool
+    shortfall: str = ""
+
+
+def screen_packs(packs: Sequence[BatteryPack], *, case: Sequence[float], required_voltage: float,
+                 current_for: Callable[[BatteryPack], float], voltage_detail: str = "",
+                 voltage_for: Callable[[BatteryPack], float] | None = None,
+                 corner: str = "under load") -> PackScreening:
+    """The packs the Fig. 10 loop may choose from: the case is a filter, voltage and current are constraints.
+
+    A pack that does not fit the case (length, width, height [m]) is left out. Of those that fit, the candidates
+    are the ones whose terminal voltage ``voltage_for(pack)`` (default its nominal voltage) is at least
+    ``required_voltage`` [V] (``voltage_detail`` says how it is made up) and whose current ``current_for(pack)``
+    [A] is within its rating. When no pack meets both, the loop still gets one pack, the closest: the largest
+    worst-constraint ratio min(V / V_required, I_max / I); its margins then fail (they are checked on the
+    selected pack, so they can fail). Raises :class:`InfeasibleDesignError` only when no pack fits the case.
 
     Parameters
     ----------
@@ -485,66 +512,82 @@ def screen_packs(packs: Sequence[BatteryPack], *, case: Sequence[float], require
     case : sequence of float
         Inside of the battery case, length, width, height [m].
     required_voltage : float
-        Supply voltage the motors need [V].
+        Supply voltage the motors' bridges need, v_m + V_drop [V].
     current_for : callable
-        Current a pack would deliver at the operating point [A], ``current_for(pack)``.
-    voltage_key : str, optional
-        Config key named when no pack gives the voltage.
+        Current a pack delivers at the operating point [A], ``current_for(pack)`` (at the constraint's corner,
+        e.g. the end of discharge).
     voltage_detail : str, optional
-        How ``required_voltage`` is made up, for the message.
+        How ``required_voltage`` is made up, for the text.
     voltage_for : callable, optional
         Terminal voltage of a pack under the load [V], ``voltage_for(pack)``; default its nominal voltage.
+    corner : str, optional
+        Where ``voltage_for`` and ``current_for`` are evaluated, for the text (e.g. ``"at the end of discharge"``).
 
     Returns
     -------
-    tuple of (list of BatteryPack, list of dict)
-        The qualifying packs, and ``{battery, reason}`` for each pack left out.
+    PackScreening
+        The candidates, the packs left out with the reason, whether the constraints are met and why not.
 
     Raises
     ------
     InfeasibleDesignError
-        When no pack qualifies.
+        When no pack fits the case.
 
     References
     ----------
-    Kazeminasab et al., Fig. 10 (battery selection loop).
+    Kazeminasab et al., Fig. 10 (battery selection loop); docs/power.md, section 4.
     """
     def terminal(pack: BatteryPack) -> float:
         return pack.nominal_voltage if voltage_for is None else float(voltage_for(pack))
 
-    loaded = "" if voltage_for is None else " under load"
+    def worst_ratio(pack: BatteryPack) -> float:
+        current = float(current_for(pack))
+        voltage_ratio = terminal(pack) / required_voltage if required_voltage > 0 else math.inf
+        current_ratio = pack.max_continuous_current / current if current > 0 else math.inf
+        ratio = min(voltage_ratio, current_ratio)
+        return ratio if ratio == ratio else 0.0  # NaN (e.g. an unknown cut-off voltage) ranks last
+
+    loaded = "" if voltage_for is None else f" {corner}"
     rejected: list[dict] = []
     accepted: list[BatteryPack] = []
+    fitting: list[BatteryPack] = []
     for pack in packs:
         if not fits_case(pack, case):
             rejected.append({"battery": pack.name, "reason": f"box {pack.length * 1e3:.0f} x {pack.width * 1e3:.0f} x "
                              f"{pack.height * 1e3:.0f} mm does not fit the case"})
-        elif terminal(pack) < required_voltage:
-            rejected.append({"battery": pack.name, "reason": f"{terminal(pack):.4g} V{loaded} is below the "
-                             f"{required_voltage:.4g} V the motors need"})
-        elif current_for(pack) > pack.max_continuous_current:
-            rejected.append({"battery": pack.name, "reason": f"{current_for(pack):.3g} A exceeds its "
-                             f"{pack.max_continuous_current:.3g} A rating"})
+            continue
+        fitting.append(pack)
+        misses = _reasons(pack, terminal, current_for, required_voltage, loaded, voltage_detail)
+        if misses:
+            rejected.append({"battery": pack.name, "reason": "; ".join(misses)})
         else:
             accepted.append(pack)
     if accepted:
-        return accepted, rejected
-    fitting = [p for p in packs if fits_case(p, case)]
-    case_txt = f"{case[0] * 1e3:.0f} x {case[1] * 1e3:.0f} x {case[2] * 1e3:.0f} mm"
+        return PackScreening(accepted, rejected, True)
     if not fitting:
+        case_txt = f"{case[0] * 1e3:.0f} x {case[1] * 1e3:.0f} x {case[2] * 1e3:.0f} mm"
         smallest = min(packs, key=lambda p: p.length * p.width * p.height)
         raise InfeasibleDesignError(
             f"no candidate battery fits the case {case_txt}; the smallest is {smallest.name} "
             f"({smallest.length * 1e3:.0f} x {smallest.width * 1e3:.0f} x {smallest.height * 1e3:.0f} mm)",
             key="battery.case_length")
-    best_v = max(terminal(p) for p in fitting)
-    if best_v < required_voltage:
-        raise InfeasibleDesignError(
-            f"battery voltage below what the motors need: {required_voltage:.4g} V{voltage_detail}, the packs that fit "
-            f"the case give at most {best_v:.4g} V{loaded}", key=voltage_key)
-    raise InfeasibleDesignError("no pack that fits the case can deliver the current: "
-                                + "; ".join(f"{r['battery']}: {r['reason']}" for r in rejected),
-                                key="battery.candidates")
+    closest = max(fitting, key=worst_ratio)  # the first of equals: the catalog order decides a tie
+    rejected = [r for r in rejected if r["battery"] != closest.name]
+    reason = "; ".join(_reasons(closest, terminal, current_for, required_voltage, loaded, voltage_detail))
+    shortfall = (f"no candidate pack that fits the case meets the voltage and current constraints{loaded}; the "
+                 f"closest, {closest.name}, is taken: {reason}")
+    return PackScreening([closest], rejected, False, shortfall)
+
+
+def _reasons(pack, terminal, current_for, required_voltage, loaded, voltage_detail) -> list[str]:
+    """The constraints ``pack`` misses, as text (voltage first)."""
+    reasons = []
+    if not terminal(pack) >= required_voltage:
+        reasons.append(f"{terminal(pack):.4g} V{loaded} is below the {required_voltage:.4g} V the motors "
+                       f"need{voltage_detail}")
+    if not current_for(pack) <= pack.max_continuous_current:
+        reasons.append(f"{current_for(pack):.3g} A{loaded} exceeds its {pack.max_continuous_current:.3g} A rating")
+    return reasons
 
 
 def fits_case(pack: BatteryPack, case: Sequence[float]) -> bool:
@@ -655,7 +698,7 @@ def size_battery(*, packs: Sequence[BatteryPack], current_for: Callable[[Battery
                  number_of_motors: int, rated_power: float, motor_nominal_voltage: float, target_duration: float,
                  temperature: float, depth_of_discharge: float | None = None, tolerance: float = 0.05,
                  max_iterations: int = 30) -> BatterySizing:
-    """The Fig. 10 loop over candidate ``packs`` (already filtered: they fit the case and give the voltage).
+    """The Fig. 10 loop over candidate ``packs`` (screened by :func:`screen_packs`: case, voltage, current).
 
     Iteration k, every choice made inside the iteration: C_k = n P h_k / V_n (eq 18); pack_k = the smallest
     candidate (by capacity, then mass) with C >= C_k, the largest when none (``capacity_limited``);
@@ -676,7 +719,8 @@ def size_battery(*, packs: Sequence[BatteryPack], current_for: Callable[[Battery
     Parameters
     ----------
     packs : sequence of BatteryPack
-        Candidate packs, already filtered by case size and voltage.
+        Candidate packs (:func:`screen_packs`: they fit the case and meet the voltage and current constraints,
+        or are the one closest pack).
     current_for : callable
         ``current_for(pack) -> float``: the current [A] the motors draw from ``pack`` at the extreme condition.
     number_of_motors : int
@@ -762,8 +806,9 @@ def size_battery(*, packs: Sequence[BatteryPack], current_for: Callable[[Battery
                       "the smallest candidate pack already lasts longer than the target (catalog step)")
             break
         if t_k < target_duration and pick is ordered[-1]:
-            reason = ("the only candidate pack" if only else "no candidate pack within the case limits") + \
-                " reaches the target duration; best achievable shown"
+            reason = ("the only candidate pack falls short of the target duration" if only else
+                      "no candidate pack within the case limits reaches the target duration") + \
+                "; best achievable shown"
             break
         h = h * target_duration / t_k if t_k > 0 else h * 2.0
         if not math.isfinite(h) or h <= 0:

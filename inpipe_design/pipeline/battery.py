@@ -21,6 +21,7 @@ from inpipe_design.calc.battery import (
     HOUR,
     BatteryPack,
     BatterySizing,
+    PackScreening,
     SupplyPoint,
     capacity_for_duration,
     discharge_time,
@@ -114,19 +115,22 @@ def run_battery(config: DesignConfig, drag: DragResult, spring=None) -> StepResu
     target, target_source = target_duration(config)
     case = (battery.case_length, battery.case_width, battery.case_height)
 
-    in_case, rejected = screen_packs(
+    # Voltage and current are selection constraints at the end of discharge (the cut-off voltage with the sag, the
+    # highest current): the loop picks among the packs that meet them, or the closest one, whose margins then fail.
+    screening = screen_packs(
         candidate_packs(config), case=case, required_voltage=point.supply_voltage_required_V,
-        current_for=load.current_for, voltage_for=load.voltage_for,
-        voltage_key="battery.model" if battery.model else "battery.candidates",
+        current_for=load.current_end_of_discharge, voltage_for=load.voltage_end_of_discharge,
+        corner="at the end of discharge",
         voltage_detail=f" (terminal {point.terminal_voltage_V:.4g} V + driver drop {point.driver_drop_V:.4g} V)")
-    sizing = size_battery(packs=in_case, current_for=load.current_for, number_of_motors=load.n_motors,
+    sizing = size_battery(packs=screening.candidates, current_for=load.current_for, number_of_motors=load.n_motors,
                           rated_power=gear.rated_power_W, motor_nominal_voltage=gear.nominal_voltage_V,
                           target_duration=target, temperature=temperature,
                           depth_of_discharge=battery.depth_of_discharge, tolerance=battery.tolerance,
                           max_iterations=battery.max_iterations)
-    sizing = dataclasses.replace(sizing, supply_nominal=load.nominal(sizing.pack),
+    reason = sizing.reason if screening.constraints_met else f"{screening.shortfall}; {sizing.reason}"
+    sizing = dataclasses.replace(sizing, reason=reason, supply_nominal=load.nominal(sizing.pack),
                                  supply_end_of_discharge=load.end_of_discharge(sizing.pack))
-    return _result(config, sizing, drag, spring, gear, load, rejected, target_source, temperature)
+    return _result(config, sizing, drag, spring, gear, load, screening, target_source, temperature)
 
 
 @dataclass
@@ -140,6 +144,7 @@ class _Load:
 
     def __post_init__(self):
         self._nominal: dict[str, SupplyPoint] = {}
+        self._end_of_discharge: dict[str, SupplyPoint] = {}
 
     def supply(self, pack: BatteryPack, open_circuit_voltage: float) -> SupplyPoint:
         return loaded_supply(open_circuit_voltage, pack.internal_resistance, number_of_motors=self.n_motors,
@@ -153,7 +158,15 @@ class _Load:
         return self._nominal[pack.name]
 
     def end_of_discharge(self, pack: BatteryPack) -> SupplyPoint:
-        return self.supply(pack, pack.cutoff_voltage)
+        if pack.name not in self._end_of_discharge:
+            self._end_of_discharge[pack.name] = self.supply(pack, pack.cutoff_voltage)
+        return self._end_of_discharge[pack.name]
+
+    def current_end_of_discharge(self, pack: BatteryPack) -> float:
+        return self.end_of_discharge(pack).current
+
+    def voltage_end_of_discharge(self, pack: BatteryPack) -> float:
+        return self.end_of_discharge(pack).voltage
 
     def current_for(self, pack: BatteryPack) -> float:
         return self.nominal(pack).current
@@ -196,9 +209,10 @@ def supply_summary(point: SupplyPoint) -> dict:
             "converged": point.converged}
 
 
-def _result(config, sizing: BatterySizing, drag: DragResult, spring, gear: GearMotor, load: _Load, rejected,
-            target_source, temperature) -> StepResult:
+def _result(config, sizing: BatterySizing, drag: DragResult, spring, gear: GearMotor, load: _Load,
+            screening: PackScreening, target_source, temperature) -> StepResult:
     pack, target = sizing.pack, sizing.target_duration
+    rejected = screening.rejected
     point = load.point
     nominal, eod = sizing.supply_nominal, sizing.supply_end_of_discharge
     n_motors = load.n_motors
@@ -291,12 +305,15 @@ def _result(config, sizing: BatterySizing, drag: DragResult, spring, gear: GearM
         "target_inspection_range_m": speed * target,
         "energy_budget": budget,
         "rejected_packs": rejected,
+        "selection_constraints_met": screening.constraints_met,
+        "selection_shortfall": screening.shortfall or None,
         "paper_check": paper,
         "last_assumed_duration_h": answer.duration / HOUR,
     }
-    margins = battery_margins(pack, discharge_time=duration, target_duration=target, current=sizing.current,
-                              required_voltage=required_voltage, terminal_voltage=nominal.voltage,
-                              duration_cause=_duration_shortfall(config, sizing, rejected))
+    margins = battery_margins(pack, discharge_time=duration, target_duration=target, current=eod.current,
+                              required_voltage=required_voltage, terminal_voltage=eod.voltage,
+                              corner="end of discharge", duration_cause=_duration_shortfall(config, sizing, rejected),
+                              constraint_cause=screening.shortfall)
     curve_currents = np.geomspace(max(sizing.current / 10, 1e-3),
                                   max(sizing.current * 10, pack.max_continuous_current), 60)
     curve = pd.DataFrame({"current_A": curve_currents,

@@ -58,13 +58,21 @@ def _at_least_or_never(name: str, value: float, limit: float, unit: str, **text)
 
 def _loop_margins(prefix: str, lm: LoopMargins, min_phase_margin: float, min_gain_margin: float,
                   where: str) -> list[Margin]:
-    return [
+    """Phase margin, upper and lower gain factor of one loop.
+
+    The lower gain factor is a margin only when the loop has one (> 0): with 0 no gain reduction destabilizes it
+    (the open-loop stable wheel-speed plant), and 0 <= 1 / min_gain_margin could never fail; it stays in the JSON
+    (``gain_margin_lower``) as information.
+    """
+    margins = [
         _at_least_or_never(f"{prefix}.phase_margin", lm.phase_margin_deg, math.degrees(min_phase_margin), "deg",
                            source="config: control min_phase_margin",
                            description=f"{where} (inf: |L| < 1 at every frequency, no gain crossover)"),
         _at_least_or_never(f"{prefix}.gain_margin_upper", lm.gain_margin_upper, min_gain_margin, "1",
                  source="config: control min_gain_margin", description=f"gain increase factor to instability; {where}"),
-        at_most(f"{prefix}.gain_margin_lower", lm.gain_margin_lower, 1.0 / min_gain_margin, "1",
-                source="config: control min_gain_margin",
-                description=f"gain reduction factor to instability (0 = none); {where}"),
     ]
+    if lm.gain_margin_lower > 0:
+        margins.append(at_most(f"{prefix}.gain_margin_lower", lm.gain_margin_lower, 1.0 / min_gain_margin, "1",
+                               source="config: control min_gain_margin",
+                               description=f"gain reduction factor to instability; {where}"))
+    return margins

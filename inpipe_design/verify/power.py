@@ -48,10 +48,15 @@ def motor_margins(point: OperatingPoint, motor: GearMotor, driver: CatalogEntry,
 
 
 def battery_margins(pack: BatteryPack, *, discharge_time: float, target_duration: float, current: float,
-                    required_voltage: float, terminal_voltage: float | None = None,
-                    duration_cause: str = "") -> list[Margin]:
-    """Duration, voltage and current of the selected pack; the voltage under load when ``terminal_voltage`` is
-    given; ``duration_cause`` says why no pack lasts long enough."""
+                    required_voltage: float, terminal_voltage: float | None = None, corner: str = "nominal",
+                    duration_cause: str = "", constraint_cause: str = "") -> list[Margin]:
+    """Duration, voltage and current of the selected pack.
+
+    ``terminal_voltage`` and ``current`` are the pack's terminal voltage under the load and the current it delivers
+    at the supply ``corner`` (the battery step gives the end of discharge: the cut-off voltage minus the sag, the
+    highest current); without ``terminal_voltage`` the pack's nominal voltage is compared. ``duration_cause`` says
+    why no pack lasts long enough, ``constraint_cause`` why no pack meets the voltage and current constraints.
+    """
     voltage = pack.nominal_voltage if terminal_voltage is None else terminal_voltage
     return [
         at_least("battery.duration", discharge_time / HOUR, target_duration / HOUR, "h",
@@ -61,9 +66,10 @@ def battery_margins(pack: BatteryPack, *, discharge_time: float, target_duration
         at_least("battery.voltage", voltage, required_voltage, "V",
                  source="eq 4 terminal voltage + driver drop",
                  description="pack voltage vs what the motors need" if terminal_voltage is None else
-                 f"terminal voltage of the {pack.nominal_voltage:.3g} V pack under load (nominal) vs what the "
-                 f"motors need"),
+                 f"terminal voltage of the {pack.nominal_voltage:.3g} V pack under load ({corner}) vs what the "
+                 f"motors' bridges need", cause=constraint_cause),
         at_most("battery.current", current, pack.max_continuous_current, "A",
                 source=f"pack {pack.name}: max. continuous discharge current",
-                description="total current at the extreme condition vs the pack rating"),
+                description=f"total current at the extreme condition ({corner}) vs the pack rating",
+                cause=constraint_cause),
     ]

@@ -11,22 +11,30 @@ __all__ = ["spring_margins", "spring_design_margins", "pin_margins"]
 
 
 def spring_margins(result: SpringCharacterization) -> list[Margin]:
-    """Rolling margin (>= 1) and chosen vs required stiffness (paper eqs 6, 16)."""
+    """Rolling margin (>= 1) and chosen vs required stiffness (paper eqs 6, 16).
+
+    ``spring.stiffness`` is a margin only when the design chose K (``spring.stiffness`` set): left unset, the
+    design uses K_required itself, so comparing it with itself could never fail; it is then information in the
+    summary (``stiffness_chosen_is_required``), not a gate.
+    """
     soft = result.stiffness_chosen_N_per_m < result.stiffness_required_N_per_m
     too_soft = (f"the spring is too soft: spring.stiffness = {result.stiffness_chosen_N_per_m:.5g} N/m is below "
                 f"K_required = "
                 f"{result.stiffness_required_N_per_m:.5g} N/m, the maximum of G(H) at H = "
                 f"{result.worst_case_pipe_radius_m * 1e3:.4g} mm (paper eq 16)") if soft else ""
-    return [
+    margins = [
         at_least("spring.rolling_margin", result.min_rolling_margin, 1.0, "1",
                  source="paper eq 6 (mu_s N_available / f_s, minimum over the radius range)",
                  description=f"top wheel rolls without slip; worst at H = "
                              f"{result.min_rolling_margin_pipe_radius_m:.4g} m",
                  cause=too_soft),
-        at_least("spring.stiffness", result.stiffness_chosen_N_per_m, result.stiffness_required_N_per_m, "N/m",
-                 source="paper eq 16 (K >= max G)",
-                 description="chosen spring rate vs the maximum of G over the radius range"),
     ]
+    if not result.stiffness_chosen_is_required:
+        margins.append(at_least(
+            "spring.stiffness", result.stiffness_chosen_N_per_m, result.stiffness_required_N_per_m, "N/m",
+            source="paper eq 16 (K >= max G)",
+            description="chosen spring rate (spring.stiffness) vs the maximum of G over the radius range"))
+    return margins
 
 
 def spring_design_margins(sizing: ExtensionSpringSizing, free_length: float) -> list[Margin]:

@@ -1,0 +1,186 @@
+"""Every gated margin can fail (issue 12 item 2): one design change per margin that makes exactly it fail.
+
+The margin names come from the bundled design (configs/paper.yaml), normalised: ``sim.<scenario>.<criterion>`` ->
+``sim.*.<criterion>``, ``lqr.input<i>.<x>`` -> ``lqr.input*.<x>`` (the three wheel loops are symmetric, one change
+fails all three). ``test_every_gated_margin_has_a_case`` fails when the design gains a margin without a case here,
+so a new margin needs a new entry of :data:`CASES` (one line).
+
+A case lists ``--set`` overrides and the exact set of normalised margins that then fail; every other margin of the
+steps that ran must pass. A set of more than one name is a coupling of the physics (or of a shared limit key), and
+the case says why. Non-simulation cases run every step but the simulation; simulation cases run the chain with one
+short scenario (:data:`SCENARIO`) instead of the design's eleven. The step cache (``cache=True``: INPIPE_CACHE_DIR)
+shares the unchanged upstream steps between cases. docs/control.md, "Every gated margin and what makes it
+fail", is the same table in words.
+
+Expected failures come from hand reasoning on the design (values in docs/control.md), not from the code's output:
+e.g. a 30 kN/m spring is below the 41 kN/m the paper's radius range needs (eq 16), a 1.5 mm pin carries the 1.24 kN
+spring force at 350 MPa in double shear (> 0.577 x 585 MPa), the TB6612FNG is rated 1.2 A per channel while exp-1
+recovers with 1.5 A.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+from inpipe_design.api import run_design
+
+PAPER_YAML = Path(__file__).resolve().parents[1] / "configs" / "paper.yaml"
+NON_SIM_STEPS = ("drag", "spring", "battery", "motor", "pid", "dynamics", "lqr")
+
+#: The one scenario of the simulation cases: exp-1's tilt (-4, -3) deg at 0.1 m/s, dry pipe, 4 s instead of 10 s.
+SCENARIO = ('scenarios=[{name: case, drag: none, phi0: "-4 deg", psi0: "-3 deg", velocity: "0.1 m/s", '
+            'duration: "4 s"}]')
+
+
+@dataclass(frozen=True)
+class Case:
+    """Overrides that make ``fails`` (normalised names) fail and every other margin pass."""
+
+    fails: frozenset[str]
+    overrides: tuple[str, ...]
+    why: str = ""           # required when more than one margin fails: the coupling
+    sim: bool = False       # run the simulation with :data:`SCENARIO`
+
+
+def case(fails: str | tuple[str, ...], *overrides: str, why: str = "", sim: bool = False,
+         scenario: str = SCENARIO) -> Case:
+    names = frozenset((fails,) if isinstance(fails, str) else fails)
+    return Case(names, tuple(overrides) + ((scenario,) if sim else ()), why, sim)
+
+
+_WIRE = ("the sizing takes the smallest preferred wire that meets the stresses and, when none does, the largest; "
+         "body, hook-bending and hook-torsion stresses are the same force on the same wire with index factors that "
+         "all grow with C, and the thicker wire needs a longer spring than the anchor distance")
+_VOLTAGE = ("with the motors fed from the pack, battery.voltage (V_eod >= v_m + V_drop) and "
+            "motor.voltage_end_of_discharge (v_m <= V_eod - V_drop) are one inequality")
+
+CASES: dict[str, Case] = {
+    # --- spring (eq 6, 16; Shigley ch. 10; pins) ---
+    "spring_too_soft": case(("spring.rolling_margin", "spring.stiffness"), "spring.stiffness=30 kN/m",
+                            why="with K set, K >= K_required and min rolling margin >= 1 are the same condition "
+                                "(K_required is the K at which the minimum rolling margin is 1)"),
+    "spring_free_length": case("spring.design.free_length", "spring.design.allowable_fraction=0.35"),
+    "spring_shear": case(("spring.design.shear_stress", "spring.design.free_length"),
+                         "spring.design.allowable_fraction=0.25", why=_WIRE),
+    "spring_hooks": case(("spring.design.shear_stress", "spring.design.hook_bending_stress",
+                          "spring.design.hook_torsion_stress", "spring.design.free_length"),
+                         "spring.design.spring_index=9", why=_WIRE),
+    "spring_body_coils": case(("spring.design.shear_stress", "spring.design.hook_bending_stress",
+                               "spring.design.hook_torsion_stress", "spring.design.body_coils",
+                               "spring.design.free_length"), "spring.design.spring_index=11",
+                              why="N_a = G d / (8 C^3 K) falls below one coil only at a large index C, where "
+                                  + _WIRE),
+    "pin_shear": case("spring.pins.shear_stress", "pins.diameter=1.5 mm", "pins.length=0.5 mm"),
+    "pin_bending": case("spring.pins.bending_stress", "pins.length=1 in"),
+    # --- battery (Fig. 10; the constraints are checked at the end of discharge) ---
+    "battery_duration": case("battery.duration", "battery.target_duration=100 h"),
+    "battery_voltage": case(("battery.voltage", "motor.voltage_end_of_discharge"),
+                            "motor.driver=st_l298n", "battery.model=ncr18650b_3s3p", "battery.target_duration=2 h",
+                            why=_VOLTAGE),
+    "battery_current": case("battery.current", "battery.model=ncr18650b_3s1p", "battery.electronics_current=5 A",
+                            "battery.target_duration=0.25 h"),
+    # --- motor (eq 4 at the sizing condition) ---
+    "motor_torque": case("motor.torque", "flow.drag_force=36 N", "pipe.friction_coefficient=2",
+                         "battery.target_duration=1 h"),
+    "motor_gearhead_torque": case(("motor.torque", "motor.gearhead_torque", "spring.rolling_margin",
+                                   "spring.stiffness", "motor.voltage_end_of_discharge", "battery.voltage"),
+                                  "flow.drag_force=100 N", "pipe.friction_coefficient=2",
+                                  "battery.target_duration=0.5 h",
+                                  why="with these catalog parts the motor limits the wheel torque first (14.9 mN m x "
+                                      "26 x 0.8 = 0.31 N m < the gearhead's 0.7 N m), and a traction of 28 N per "
+                                      "wheel needs more press than the 42 kN/m spring gives even at mu = 2; the armature's "
+                                      "R i at that torque lifts the voltage the motor needs above the end-of-"
+                                      "discharge supply (" + _VOLTAGE + ")"),
+    "motor_speed": case(("motor.speed", "motor.voltage_end_of_discharge", "battery.voltage"),
+                        "flow.robot_speed=1.05 m/s", "flow.flow_speed=0.15 m/s", "battery.target_duration=1 h",
+                        why="the 12 V winding's back EMF at the gearhead's 10000 rpm input limit (k_t w = 10 V) "
+                            "exceeds every pack's end-of-discharge voltage; " + _VOLTAGE),
+    "motor_voltage": case(("motor.voltage", "motor.voltage_end_of_discharge", "battery.voltage"),
+                          "battery.model=ncr18650b_3s3p", "flow.robot_speed=1.0 m/s", "flow.flow_speed=0.2 m/s",
+                          "battery.target_duration=1 h",
+                          why="the end-of-discharge supply is below the nominal one, so a voltage short at nominal "
+                              "is short at the end of discharge too; " + _VOLTAGE),
+    "motor_current": case("motor.current", "motor.driver=toshiba_tb6612fng", "flow.drag_force=23 N",
+                          "pipe.friction_coefficient=1.05", "battery.target_duration=2 h"),
+    "motor_driver_supply": case("motor.driver_supply", "motor.supply_voltage=30 V"),
+    # --- wheel-speed PID (sampled loop, computation delay) ---
+    "pid_phase_margin": case("pid.phase_margin", "control.pid.min_phase_margin=60 deg"),
+    "pid_gain_margin_upper": case("pid.gain_margin_upper", "control.computation_delay=2"),
+    # --- LQR (sampled loop) ---
+    "lqr_decay_rate": case("lqr.stability_decay_rate", "control.lqr.Q=[0.1, 30, 0.1, 30]"),
+    "lqr_spectral_radius": case(("lqr.sampled_spectral_radius", "lqr.input*.phase_margin",
+                                 "lqr.input*.gain_margin_upper", "lqr.input*.gain_margin_lower",
+                                 "pid.phase_margin", "pid.gain_margin_upper"),
+                                "control.sample_time=20 ms", "sensors.imu.sample_rate=50 Hz",
+                                why="an unstable sampled loop has no stable gain range at all (x1 .. x1, PM 0) on "
+                                    "any input, and the same 20 ms also costs the PID loop its margins"),
+    "lqr_phase_margin": case("lqr.input*.phase_margin", "control.lqr.min_phase_margin=65 deg"),
+    "lqr_gain_margin_upper": case("lqr.input*.gain_margin_upper", "control.lqr.min_gain_margin=5"),
+    "lqr_gain_margin_lower": case(("lqr.input*.gain_margin_upper", "lqr.input*.gain_margin_lower"),
+                                  "control.lqr.min_gain_margin=6",
+                                  why="one key sets both limits (x g and x 1/g); the loop's range x0.175 .. x4.31 "
+                                      "puts 1/g above 0.175 only for g > 5.7 > 4.31"),
+    # --- closed-loop simulation (one scenario) ---
+    "sim_band_entry_time": case("sim.*.band_entry_time", "criteria.max_band_entry_time=0.3 s", sim=True),
+    "sim_body_rate": case("sim.*.body_rate", "criteria.max_body_rate=0.5 deg/s", sim=True),
+    "sim_slip_ratio": case("sim.*.slip_ratio", "criteria.max_slip_ratio=0.1", sim=True),
+    "sim_velocity_settling_time": case("sim.*.velocity_settling_time", "criteria.max_velocity_settling_time=1 s",
+                                       sim=True),
+    "sim_velocity_error": case("sim.*.velocity_error", "criteria.max_velocity_error=0.0001", sim=True),
+    "sim_driver_current": case("sim.*.driver_current", "motor.driver=toshiba_tb6612fng", sim=True),
+}
+
+#: Gated margins for which no design change that fails them is known; each is an xfail with the reason, so the gap
+#: shows in every test run (and disappears when a case is found or the check becomes information).
+NO_CASE_KNOWN: dict[str, str] = {
+    "dynamics.controllability_rank": "three wheels at 120 deg (robot.number_of_wheels is fixed at 3) give two "
+                                     "independent tilt moments for every geometry tried; rank 4 looks structural",
+    "sim.*.driver_current_rms": "the RMS of a run is at most its peak, so it fails only with sim.*.driver_current; "
+                                "the smallest rating in the catalog (TB6612FNG, 1.2 A) is above the RMS of every "
+                                "run tried (0.73 A for exp-4), and a steady overload (30 N drag, 0.5 m/s) also fails "
+                                "the spring and the velocity criteria; no case isolates it yet",
+}
+
+
+def normalised(name: str) -> str:
+    """``sim.exp-1.body_rate`` -> ``sim.*.body_rate``; ``lqr.input2.phase_margin`` -> ``lqr.input*.phase_margin``."""
+    if name.startswith("sim."):
+        return "sim.*." + name.rsplit(".", 1)[1]
+    return re.sub(r"^lqr\.input\d+\.", "lqr.input*.", name)
+
+
+def _failing(overrides: tuple[str, ...], steps) -> tuple[set[str], set[str]]:
+    # cache=True: the step cache of INPIPE_CACHE_DIR, shared by the cases (and with the symbolic derivation)
+    result = run_design(PAPER_YAML, steps=steps, cache=True, figures=False, overrides=list(overrides))
+    names = {normalised(m.name) for m in result.run.margins}
+    return {normalised(m.name) for m in result.run.margins if not m.passed}, names
+
+
+def test_every_gated_margin_has_a_case():
+    result = run_design(PAPER_YAML, cache=True, figures=False)
+    names = {normalised(m.name) for m in result.run.margins}
+    covered = set().union(*(c.fails for c in CASES.values())) | set(NO_CASE_KNOWN)
+    assert names - covered == set(), "gated margins without a case in tests/margin_can_fail_test.py"
+    assert covered - names == set(), "cases for margins the design no longer has"
+    assert result.passed  # the cases perturb a passing design
+
+
+def test_coupled_cases_say_why():
+    assert [key for key, c in CASES.items() if len(c.fails) > 1 and not c.why] == []
+
+
+@pytest.mark.parametrize("key", list(CASES))
+def test_the_case_fails_exactly_its_margins(key):
+    c = CASES[key]
+    failing, names = _failing(c.overrides, None if c.sim else NON_SIM_STEPS)
+    assert c.fails <= names, f"{key}: margins not produced: {c.fails - names}"
+    assert failing == c.fails, f"{key}: failed {sorted(failing)}, expected {sorted(c.fails)}"
+
+
+@pytest.mark.parametrize("name", list(NO_CASE_KNOWN))
+def test_margins_without_a_known_case(name):
+    pytest.xfail(f"{name}: no design change known that fails it: {NO_CASE_KNOWN[name]}")
