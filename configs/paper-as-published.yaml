@@ -1,7 +1,9 @@
 # The paper's published choices, kept as they are (issue 11): the L298N drivers of Table I. With the one voltage
 # budget and the driver-current check this design FAILS; `inpipe check configs/paper-as-published.yaml` exits 1:
-#   - motor.voltage_end_of_discharge: at the 3S pack's cut-off (7.35 V under load) the L298's ~2.9 V bridge drop
-#     leaves 4.4 V, the motor needs 5.8 V at the sizing condition (0.5 m/s against 0.7 m/s);
+#   - (issue 12) the pack: at a 3S pack's cut-off (7.3 V under load) the L298's ~3.3 V bridge drop leaves 4 V, the
+#     motor needs 5.9 V at the sizing condition (0.5 m/s against 0.7 m/s); the end-of-discharge voltage is now a
+#     selection constraint, so the battery step takes the 4S3P pack (9.8 V at its cut-off) instead of failing
+#     motor.voltage_end_of_discharge with the 3S3P pack (it did before issue 12);
 #   - sim.exp-3 / sim.exp-4 driver_current: recovering from the experiments' (-9, +5) / (-9, -6) deg draws 3.1-3.7 A
 #     per channel for 0.2-0.5 s, above the L298's 2 A continuous rating (and its 2.5 A / 3 A peaks);
 #   - exp-3-eod, exp-4-eod: at the end of discharge the 4.4 V left after the drop cannot hold the tilt: they fall

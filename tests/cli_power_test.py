@@ -50,14 +50,17 @@ def test_drag_text_and_png(cli, tmp_path, tmp_cache):
 def test_motor_command(cli, tmp_cache):
     # The published design (configs/paper-as-published.yaml): the paper's two L298N chips.
     published = Path(__file__).resolve().parents[1] / "configs" / "paper-as-published.yaml"
-    result = cli("motor", published, "--json")
+    # The 3S3P pack pinned: with the L298's drop the selection alone takes the 4S3P pack (issue 12, the end-of-
+    # discharge voltage is a selection constraint); the hand check below is on the 3S pack.
+    pin = ("--set", "battery.model=ncr18650b_3s3p")
+    result = cli("motor", published, *pin, "--json")
     doc = json.loads(result.stdout)
     assert result.exit_code == (0 if doc["passed"] else 1), result.output
     assert doc["motor"]["current_A"] > 0
     # The supply is the selected 3S pack under load (issue 11): V^2 - (V_pack - R I_c) V + R P = 0 with
     # V_pack = 10.8 V, R its internal resistance, I_c = 2 x (50 + 24) mA + 0.15 A, P = 3 (v_m + V_drop) i of the point.
     power = 3 * doc["motor"]["supply_voltage_required_V"] * doc["motor"]["current_A"]
-    battery = json.loads(cli("battery", published, "--json").stdout)
+    battery = json.loads(cli("battery", published, *pin, "--json").stdout)
     r = battery["voltage_budget"]["nominal"]["internal_resistance_ohm"]
     b = 10.8 - r * 0.298
     assert doc["supply_voltage_V"] == pytest.approx((b + (b * b - 4 * r * power) ** 0.5) / 2, rel=1e-4)

@@ -83,7 +83,10 @@ def test_the_published_choices_fail_for_the_documented_reasons(tmp_path):
     published = Path(__file__).resolve().parents[1] / "configs" / "paper-as-published.yaml"
     result = run_design(published, cache=tmp_path / "steps", figures=False)
     failed = set(result.margins.loc[~result.margins["passed"], "name"])
-    assert "motor.voltage_end_of_discharge" in failed
+    # The voltage at the end of discharge is a selection constraint (issue 12): no 3S pack gives the L298's
+    # v_m + ~3.3 V at its 7.5 V cut-off, so the selection takes the 4S3P pack and the motor voltages pass.
+    assert result.step("battery").pack.name == "ncr18650b_4s3p"
+    assert "motor.voltage_end_of_discharge" not in failed
     assert {"sim.exp-3.driver_current", "sim.exp-4.driver_current"} <= failed
     assert {"sim.exp-3-eod.band_entry_time", "sim.exp-4-eod.band_entry_time"} <= failed
     # With the lateral friction on, the tilted experiments never enter the band (docs/model.md section 7b).

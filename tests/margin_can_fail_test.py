@@ -92,9 +92,9 @@ CASES: dict[str, Case] = {
                                   "battery.target_duration=0.5 h",
                                   why="with these catalog parts the motor limits the wheel torque first (14.9 mN m x "
                                       "26 x 0.8 = 0.31 N m < the gearhead's 0.7 N m), and a traction of 28 N per "
-                                      "wheel needs more press than the 42 kN/m spring gives even at mu = 2; the armature's "
-                                      "R i at that torque lifts the voltage the motor needs above the end-of-"
-                                      "discharge supply (" + _VOLTAGE + ")"),
+                                      "wheel needs more press than the 42 kN/m spring gives even at mu = 2; the "
+                                      "armature's R i at that torque lifts the voltage the motor needs above the "
+                                      "end-of-discharge supply (" + _VOLTAGE + ")"),
     "motor_speed": case(("motor.speed", "motor.voltage_end_of_discharge", "battery.voltage"),
                         "flow.robot_speed=1.05 m/s", "flow.flow_speed=0.15 m/s", "battery.target_duration=1 h",
                         why="the 12 V winding's back EMF at the gearhead's 10000 rpm input limit (k_t w = 10 V) "

@@ -155,7 +155,8 @@ def test_the_delay_fails_a_margin_that_passes_in_continuous_time():
     for i in (1, 2, 3):
         assert not records[f"lqr.input{i}.gain_margin_upper"].passed
         assert not records[f"lqr.input{i}.phase_margin"].passed
-        assert records[f"lqr.input{i}.gain_margin_lower"].passed
+        lower = records.get(f"lqr.input{i}.gain_margin_lower")  # absent when no gain reduction destabilizes (0)
+        assert lower is None or lower.passed
     assert records["lqr.sampled_spectral_radius"].passed  # still stable: the margins, not the radius, fail
     # Without the delay the same sampled loop keeps a gain factor above 2: the delay is what breaks it.
     no_delay = design_lqr(A2, B2, fast, R, sample_time=0.01, computation_delay=0)
