@@ -237,3 +237,44 @@ def test_max_iterations_takes_the_last_row():
     assert [it.battery for it in result.iterations] == ["p15"]
     assert result.pack.name == "p15" and result.discharge_time / HOUR == pytest.approx(7.5)
     assert not result.converged and "max_iterations" in result.reason
+
+
+# --- pack screening: the case is a filter, voltage and current are constraints (issue 12) -------------------------
+
+def test_screening_keeps_the_packs_that_meet_the_constraints():
+    from inpipe_design.calc.battery import screen_packs
+
+    packs = [_pack("low", 4, voltage=6.0), _pack("ok", 6), _pack("weak", 8, max_current=1.0),
+             _pack("huge", 10, size=1.0)]
+    screening = screen_packs(packs, case=(0.1, 0.1, 0.1), required_voltage=9.0, current_for=lambda p: 2.0,
+                             voltage_for=lambda p: p.cutoff_voltage, corner="at the end of discharge")
+    assert [p.name for p in screening.candidates] == ["ok"]   # 12 V x 0.75 = 9 V >= 9 V, 2 A <= 50 A
+    assert screening.constraints_met and screening.shortfall == ""
+    reasons = {r["battery"]: r["reason"] for r in screening.rejected}
+    assert set(reasons) == {"low", "weak", "huge"}
+    assert "4.5 V at the end of discharge is below the 9 V" in reasons["low"]
+    assert "2 A at the end of discharge exceeds its 1 A rating" in reasons["weak"]
+    assert "does not fit the case" in reasons["huge"]
+
+
+def test_screening_takes_the_closest_pack_when_none_meets_the_constraints():
+    from inpipe_design.calc.battery import screen_packs
+
+    # worst ratio min(V_cutoff / 9 V, I_max / 2 A) by hand: a 4.5 / 9 = 0.5; b min(9 / 9, 1 / 2) = 0.5;
+    # c 6.75 / 9 = 0.75: c is the closest
+    packs = [_pack("a", 4, voltage=6.0), _pack("b", 6, max_current=1.0), _pack("c", 8, voltage=9.0)]
+    screening = screen_packs(packs, case=(0.1, 0.1, 0.1), required_voltage=9.0, current_for=lambda p: 2.0,
+                             voltage_for=lambda p: p.cutoff_voltage)
+    assert [p.name for p in screening.candidates] == ["c"]
+    assert not screening.constraints_met
+    assert "the closest, c, is taken" in screening.shortfall and "6.75 V" in screening.shortfall
+    assert {r["battery"] for r in screening.rejected} == {"a", "b"}
+
+
+def test_screening_without_a_pack_in_the_case_is_infeasible():
+    from inpipe_design.calc.battery import screen_packs
+    from inpipe_design.errors import InfeasibleDesignError
+
+    with pytest.raises(InfeasibleDesignError, match="no candidate battery fits the case"):
+        screen_packs([_pack("huge", 10, size=1.0)], case=(0.1, 0.1, 0.1), required_voltage=1.0,
+                     current_for=lambda p: 1.0)
