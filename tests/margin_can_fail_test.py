@@ -31,9 +31,10 @@ from inpipe_design.api import run_design
 PAPER_YAML = Path(__file__).resolve().parents[1] / "configs" / "paper.yaml"
 NON_SIM_STEPS = ("drag", "spring", "battery", "motor", "pid", "dynamics", "lqr")
 
-#: The one scenario of the simulation cases: exp-1's tilt (-4, -3) deg at 0.1 m/s, dry pipe, 4 s instead of 10 s.
+#: The one scenario of the simulation cases: exp-1's tilt (-4, -3) deg at 0.1 m/s, dry pipe, 3 s instead of 10 s
+#: (band entry 0.5 s, velocity settled at 1.4 s, body rates judged after the 2 s transient).
 SCENARIO = ('scenarios=[{name: case, drag: none, phi0: "-4 deg", psi0: "-3 deg", velocity: "0.1 m/s", '
-            'duration: "4 s"}]')
+            'duration: "3 s"}]')
 
 
 @dataclass(frozen=True)
