@@ -25,6 +25,7 @@ _EXPORTS: dict[str, str] = {
     "loaded_supply": "battery",
     "loaded_supplies": "battery",
     "screen_packs": "battery",
+    "PackScreening": "battery",
     "BatteryPack": "battery",
     "pack_from_cells": "battery",
     "eq18_capacity": "battery",
