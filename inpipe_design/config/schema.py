@@ -80,6 +80,8 @@ class SpringDesign(Section):
     material: Literal["music_wire", "stainless_302"] = "music_wire"
     spring_index: Qty("dimensionless", ge=4, le=12, doc="mean coil diameter / wire diameter, C") = 8.0
     allowable_fraction: Qty("dimensionless", gt=0, le=1, doc="allowed shear stress / tensile strength") = 0.45
+    wire_diameter: Qty("length", gt=0, le=0.05, doc="fixed wire diameter d; the smallest preferred wire that "
+                       "meets the stresses if unset") | None = None
 
 
 class Spring(Section):

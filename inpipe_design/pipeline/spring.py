@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pandas as pd
 
@@ -37,13 +39,32 @@ def sizing_traction(config: DesignConfig, drag: DragResult | None = None) -> tup
 def size_spring(config: DesignConfig, result: SpringCharacterization) -> ExtensionSpringSizing:
     """A real extension spring (``spring.design``) for the chosen rate and its peak force over the range."""
     design = config.spring.design
-    return size_extension_spring(
+    material = spring_wire(design.material)
+    fixed = {}
+    if design.wire_diameter is not None:
+        # A fixed wire (spring.design.wire_diameter) is the only candidate: its stresses are then checked, not chosen.
+        if not material.covers(design.wire_diameter):
+            low, high = material.diameter_range
+            raise ConfigError(f"spring.design.wire_diameter = {design.wire_diameter * 1e3:.4g} mm: outside the "
+                              f"{low * 1e3:g}-{high * 1e3:g} mm range of the {material.name} strength data")
+        fixed = {"wire_diameters": (design.wire_diameter,)}
+    sizing = size_extension_spring(
         stiffness=result.stiffness_chosen_N_per_m,
         peak_force=result.peak_spring_force_N,
-        material=spring_wire(design.material),
+        material=material,
         spring_index=design.spring_index,
         allowable_fraction=design.allowable_fraction,
+        **fixed,
     )
+    if fixed:
+        wire_step = dataclasses.replace(sizing.steps[1], name="Spring wire diameter (fixed by spring.design.wire_diameter)",
+                                        formula="d = spring.design.wire_diameter; checked: K_W 8 F (C d) / (pi d^3) "
+                                                "<= f A / d^m, sigma_A and tau_B below their allowables")
+        sizing.steps[1] = wire_step
+        if not sizing.stress_ok:
+            sizing.shortfall = (f"the fixed wire spring.design.wire_diameter = {design.wire_diameter * 1e3:.4g} mm "
+                                f"does not meet the body and hook stresses")
+    return sizing
 
 
 def check_pins(config: DesignConfig, result: SpringCharacterization) -> PinCheck | None:
