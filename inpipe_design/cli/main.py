@@ -13,6 +13,7 @@ from inpipe_design.cli.drag_cmd import drag
 from inpipe_design.cli.export_cmd import export
 from inpipe_design.cli.lqr_cmd import lqr
 from inpipe_design.cli.motor_cmd import motor
+from inpipe_design.cli.optimize_cmd import optimize
 from inpipe_design.cli.pid_cmd import pid
 from inpipe_design.cli.simulate_cmd import simulate
 from inpipe_design.cli.spring_cmd import spring
@@ -47,6 +48,7 @@ app.command("drag")(drag)
 app.command("motor")(motor)
 app.command("battery")(battery)
 app.command("sweep")(sweep)
+app.command("optimize")(optimize)
 app.command("design")(design)
 app.command("check")(check)
 app.command("pid")(pid)

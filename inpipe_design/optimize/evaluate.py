@@ -1,0 +1,126 @@
+"""Evaluate a batch of candidate designs: the one place where the optimizer meets the step evaluators.
+
+:func:`evaluate_candidates` takes the whole batch (a population, or a point and its finite-difference
+neighbours) and returns one :class:`CandidateRow` per candidate. It runs today through the sweep's point
+evaluation (``sweep.evaluate.evaluate_chunk``, spread by ``sweep.executors.run_chunks``); swapping in a
+vectorized step evaluator changes this function only.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from inpipe_design.optimize.spec import MIN_MARGIN_RATIO, OptimizePlan, OutputBound
+from inpipe_design.sweep.evaluate import SweepContext
+from inpipe_design.sweep.executors import chunked, local_workers, run_chunks
+from inpipe_design.sweep.points import SweepPoint
+from inpipe_design.verify.margins import margin_column, margin_name_of_column
+
+__all__ = ["OptimizeContext", "CandidateRow", "make_context", "evaluate_candidates", "bound_name"]
+
+
+@dataclass
+class OptimizeContext:
+    """What a batch needs: the sweep context of the base design, objective, constraints and the executor."""
+
+    sweep: SweepContext
+    objective: str
+    margin_patterns: tuple[str, ...]
+    output_bounds: tuple[OutputBound, ...]
+    executor: str = "serial"
+    workers: int | None = None
+    scheduler: str | None = None
+    #: A Dask client kept for the whole run (a LocalCluster per batch would cost seconds each).
+    client: Any = None
+    evaluations: int = 0
+
+
+@dataclass
+class CandidateRow:
+    """One evaluated candidate: objective, every constraint ratio (>= 1 passes), feasibility and error."""
+
+    overrides: dict[str, Any]
+    objective: float
+    ratios: dict[str, float]
+    feasible: bool
+    error: str = ""
+    outputs: dict[str, Any] = field(default_factory=dict)
+
+
+def bound_name(bound: OutputBound, side: str) -> str:
+    """Name of an output-bound constraint, e.g. ``spring.spring_design.outer_coil_diameter_m <= max``."""
+    return f"{bound.output} {'>= min' if side == 'min' else '<= max'}"
+
+
+def make_context(plan: OptimizePlan, *, executor: str = "serial", workers: int | None = None,
+                 scheduler: str | None = None, client: Any = None) -> OptimizeContext:
+    outputs = [b.output for b in plan.output_bounds]
+    if plan.objective != MIN_MARGIN_RATIO:
+        outputs.append(plan.objective)
+    sweep = SweepContext(base_si=plan.base_si, base_origin=plan.base_origin, steps=plan.steps, inputs=plan.leaves,
+                         record_outputs=tuple(outputs), record_margins=None)
+    return OptimizeContext(sweep=sweep, objective=plan.objective, margin_patterns=plan.margin_patterns,
+                           output_bounds=plan.output_bounds, executor=executor, workers=workers,
+                           scheduler=scheduler, client=client)
+
+
+def _wanted(name: str, patterns: tuple[str, ...]) -> bool:
+    return any(fnmatch.fnmatchcase(name, p) for p in patterns)
+
+
+def _to_candidate(context: OptimizeContext, overrides: dict[str, Any], row: dict[str, Any]) -> CandidateRow:
+    ratios: dict[str, float] = {}
+    for column, value in row.items():
+        name = margin_name_of_column(column)
+        if name is not None and _wanted(name, context.margin_patterns):
+            number = float(value) if value is not None else math.nan
+            if not math.isfinite(number):  # the sweep stores an infinite ratio (zero stress) as NaN
+                number = math.inf if row.get(margin_column(name, "passed")) else math.nan
+            ratios[name] = number
+    outputs = {k[len("output."):]: v for k, v in row.items() if k.startswith("output.")}
+    for bound in context.output_bounds:
+        value = outputs.get(bound.output)
+        number = float(value) if isinstance(value, int | float) and not isinstance(value, bool) else math.nan
+        if bound.low is not None:
+            ratios[bound_name(bound, "min")] = number / bound.low if bound.low else number + 1.0
+        if bound.high is not None:
+            ratios[bound_name(bound, "max")] = bound.high / number if number else math.inf
+    error = str(row.get("error") or "")
+    if context.objective == MIN_MARGIN_RATIO:
+        finite = [r for r in ratios.values() if math.isfinite(r)]
+        objective = min(finite) if finite and not error else math.nan
+    else:
+        value = outputs.get(context.objective)
+        objective = float(value) if isinstance(value, int | float) and not isinstance(value, bool) else math.nan
+    feasible = (not error and math.isfinite(objective) and bool(ratios)
+                and all(math.isfinite(r) and r >= 1.0 for r in ratios.values()))
+    return CandidateRow(overrides=overrides, objective=objective, ratios=ratios, feasible=feasible, error=error,
+                        outputs=outputs)
+
+
+def evaluate_candidates(context: OptimizeContext, candidates: list[dict[str, Any]]) -> list[CandidateRow]:
+    """Rows of a batch of candidates (``config key -> SI value`` overrides of the base design), in order.
+
+    The batch goes to the executor in one go (``serial``: one chunk; ``processes`` / ``dask``: one chunk per
+    worker); one failing candidate becomes a row with its ``error``, never an exception.
+    """
+    if not candidates:
+        return []
+    start = context.evaluations
+    points = [SweepPoint(index=start + i, point_id=f"candidate-{start + i}", inputs=dict(c))
+              for i, c in enumerate(candidates)]
+    context.evaluations += len(points)
+    if context.executor == "serial":
+        chunks = [points]
+    else:
+        workers = context.workers or (local_workers(None) if context.scheduler is None else 4)
+        chunks = chunked(points, max(1, math.ceil(len(points) / workers)))
+    rows: dict[int, dict[str, Any]] = {}
+    for chunk_rows in run_chunks(context.sweep, chunks, context.executor, workers=context.workers,
+                                 scheduler=context.scheduler, client=context.client):
+        for row in chunk_rows:
+            rows[int(row["point_index"])] = row
+    return [_to_candidate(context, dict(c), rows[start + i]) for i, c in enumerate(candidates)]

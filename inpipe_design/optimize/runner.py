@@ -1,0 +1,191 @@
+"""Run an optimization end to end: search, write the folder, verify the optimum, write its design report."""
+
+from __future__ import annotations
+
+import datetime as dt
+import logging
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from inpipe_design.errors import ConfigError
+from inpipe_design.optimize.diagnose import binding_constraints, infeasibility_report
+from inpipe_design.optimize.evaluate import make_context
+from inpipe_design.optimize.outputs import (
+    CLOSEST_YAML,
+    HISTORY_NAME,
+    OPTIMIZED_YAML,
+    comparison_rows,
+    comparison_text,
+    design_yaml,
+    history_frame,
+    write_comparison_pdf,
+    write_convergence,
+)
+from inpipe_design.optimize.solver import OptimizeResult, run_optimizer
+from inpipe_design.optimize.spec import MIN_MARGIN_RATIO, OptimizePlan
+
+__all__ = ["OptimizeOutcome", "run_optimize", "check_objective_found", "REPORT_SUBDIR", "COMPARISON_NAME"]
+
+REPORT_SUBDIR = "report"
+COMPARISON_NAME = "comparison"
+
+
+@dataclass
+class OptimizeOutcome:
+    """The finished run: the optimizer's result, the verify verdict and the files written."""
+
+    plan: OptimizePlan
+    result: OptimizeResult
+    verify_passed: bool | None
+    verify_failed: list[str]
+    files: list[Path] = field(default_factory=list)
+    explanation: list[str] = field(default_factory=list)
+    comparison: list[dict] = field(default_factory=list)
+
+    @property
+    def passed(self) -> bool:
+        return self.result.feasible and self.verify_passed is not False
+
+
+def check_objective_found(plan: OptimizePlan, result: OptimizeResult) -> None:
+    """A spec whose objective or constraint patterns match nothing is a bad spec (exit 2), said after the first
+    evaluations (the outputs of a step are only known once it ran)."""
+    import difflib
+
+    rows = [e.row for e in result.history if not e.row.error]
+    where = plan.origin
+    if rows and plan.objective != MIN_MARGIN_RATIO and plan.objective not in rows[0].outputs:
+        names = sorted(k for k in rows[0].outputs)
+        close = difflib.get_close_matches(plan.objective, names, n=1, cutoff=0.6)
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        raise ConfigError(f"{where}: objective.{plan.sense} = {plan.objective!r}: not a numeric output of the steps "
+                          f"{', '.join(plan.steps)}{hint}; outputs are <step>.<key> of the step's JSON")
+    if rows:
+        names = set().union(*(r.ratios for r in rows))
+        import fnmatch
+
+        for pattern in plan.margin_patterns:
+            if not any(fnmatch.fnmatchcase(n, pattern) for n in names):
+                raise ConfigError(f"{where}: constraints: {pattern!r} matches no margin of the steps "
+                                  f"{', '.join(plan.steps)}; margins: {', '.join(sorted(names))}")
+
+
+def _dask_client(executor: str, workers: int | None, scheduler: str | None) -> tuple[Any, Any]:
+    if executor != "dask":
+        return None, None
+    from inpipe_design.sweep.executors import _dask_client as connect
+
+    return connect(workers, scheduler)
+
+
+def run_optimize(plan: OptimizePlan, out: Path, *, executor: str = "serial", workers: int | None = None,
+                 scheduler: str | None = None, today: str | None = None) -> OptimizeOutcome:
+    """Optimize, then (when a passing point was found) write optimized.yaml, verify it and write its report."""
+    out = Path(out)
+    client, cluster = _dask_client(executor, workers, scheduler)
+    try:
+        context = make_context(plan, executor=executor, workers=workers, scheduler=scheduler, client=client)
+        result = run_optimizer(plan, context)
+    finally:
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    check_objective_found(plan, result)
+    date = today or dt.date.today().isoformat()
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"--out {out}: cannot create the folder ({exc.strerror or exc})") from None
+    files: list[Path] = []
+
+    frame = history_frame(plan, result)
+    frame.to_parquet(out / f"{HISTORY_NAME}.parquet", index=False)
+    frame.to_csv(out / f"{HISTORY_NAME}.csv", index=False)
+    files += [out / f"{HISTORY_NAME}.parquet", out / f"{HISTORY_NAME}.csv"]
+    write_convergence(plan, result, frame, out / "convergence.png")
+    files.append(out / "convergence.png")
+
+    rows = comparison_rows(plan, result)
+    text = comparison_text(rows)
+    (out / f"{COMPARISON_NAME}.txt").write_text(text + "\n", encoding="utf-8")
+    from inpipe_design.report.output import dumps_json
+
+    (out / f"{COMPARISON_NAME}.json").write_text(dumps_json(rows) + "\n", encoding="utf-8")
+    subtitle = (f"spec {plan.origin}, base {plan.base_origin}, {plan.sense} {plan.objective}, method {result.method}, "
+                f"{len(result.history)} evaluations in {result.batches} batches, {date}")
+    write_comparison_pdf(rows, out / f"{COMPARISON_NAME}.pdf", title=f"inpipe optimize {plan.name}: baseline vs "
+                         + ("optimum" if result.feasible else "closest candidate"), subtitle=subtitle)
+    files += [out / f"{COMPARISON_NAME}.{ext}" for ext in ("txt", "json", "pdf")]
+
+    explanation: list[str] = []
+    verify_passed: bool | None = None
+    verify_failed: list[str] = []
+    if result.feasible:
+        path = out / OPTIMIZED_YAML
+        path.write_text(design_yaml(plan, result.best, result.baseline, date=date), encoding="utf-8")
+        files.append(path)
+        if plan.verify is not None:
+            verify_passed, verify_failed, report_files = _verify(path, plan.verify, out / REPORT_SUBDIR)
+            files += report_files
+    else:
+        path = out / CLOSEST_YAML
+        path.write_text(design_yaml(plan, result.best, result.baseline, date=date, optimum=False), encoding="utf-8")
+        files.append(path)
+        explanation = infeasibility_report(plan, result)
+    return OptimizeOutcome(plan=plan, result=result, verify_passed=verify_passed, verify_failed=verify_failed,
+                           files=files, explanation=explanation, comparison=rows)
+
+
+def _verify(path: Path, steps: tuple[str, ...], report_dir: Path) -> tuple[bool, list[str], list[Path]]:
+    """Run the optimum's design file through the verify steps (the full design for 'design') and write its report."""
+    from inpipe_design.config.loader import load_config
+    from inpipe_design.pipeline.cache import StepCache
+    from inpipe_design.pipeline.design import STEP_ORDER
+    from inpipe_design.pipeline.run import run_design
+    from inpipe_design.report.folder import write_report_folder
+
+    config = load_config(path)
+    logging.getLogger(__name__).info("verify run of %s", path)
+    run = run_design(config, cache=StepCache(), steps=None if set(steps) == set(STEP_ORDER) else steps)
+    names = write_report_folder(run, report_dir)
+    return run.passed, [m.name for m in run.failed_margins], [report_dir / n for n in names]
+
+
+def outcome_document(outcome: OptimizeOutcome, executor: str) -> dict:
+    """The ``--json`` document (SI; ratios >= 1 pass)."""
+    plan, result = outcome.plan, outcome.result
+    best = result.best
+    return {
+        "optimize": plan.name,
+        "spec": plan.origin,
+        "base": plan.base_origin,
+        "steps": list(plan.steps),
+        "method": result.method,
+        "phases": result.phases,
+        "solver_message": result.message,
+        "executor": executor,
+        "seed": plan.seed,
+        "evaluations": len(result.history),
+        "batches": result.batches,
+        "optimizer_seconds": result.seconds,
+        "objective": {"path": plan.objective, "sense": plan.sense, "baseline": _num(result.baseline.objective),
+                      "optimum": _num(best.objective)},
+        "feasible": result.feasible,
+        "optimum" if result.feasible else "closest": {"values_si": best.overrides, "ratios": best.ratios},
+        "constraints": list(result.constraint_names),
+        "binding_constraints": binding_constraints(result) if not result.feasible else [],
+        "explanation": outcome.explanation,
+        "verify": None if plan.verify is None else {"steps": list(plan.verify), "passed": outcome.verify_passed,
+                                                   "failed_margins": outcome.verify_failed},
+        "comparison": outcome.comparison,
+        "passed": outcome.passed,
+        "files": [str(p) for p in outcome.files],
+    }
+
+
+def _num(value: float) -> float | None:
+    import math
+
+    return value if math.isfinite(value) else None
