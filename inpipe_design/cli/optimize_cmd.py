@@ -74,6 +74,7 @@ def optimize(
         if as_json:
             sys.stdout.write(dumps_json(document) + "\n")
         else:
-            print(_text(document, comparison_text(outcome.comparison)))
+            found = "optimum" if outcome.result.feasible else "closest"
+            print(_text(document, comparison_text(outcome.comparison, found)))
             err(f"wrote {len(outcome.files)} files to {folder}")
         raise typer.Exit(EXIT_OK if outcome.passed else EXIT_MARGIN_FAILED)

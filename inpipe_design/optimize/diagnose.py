@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 
 from inpipe_design.optimize.evaluate import CandidateRow
-from inpipe_design.optimize.solver import OptimizeResult
+from inpipe_design.optimize.solver import OptimizeResult, candidates
 from inpipe_design.optimize.spec import OptimizePlan
 
 __all__ = ["binding_constraints", "at_bounds", "infeasibility_report"]
@@ -21,7 +21,7 @@ _AT_BOUND = 0.02
 
 def binding_constraints(result: OptimizeResult) -> list[dict]:
     """Each constraint some candidate failed: how many failed it, its best ratio; worst (every candidate) first."""
-    rows = [e.row for e in result.history if not e.row.error or e.row.ratios]
+    rows = [r for r in candidates(result.history) if not r.error or r.ratios]
     out = []
     for name in result.constraint_names:
         ratios = [r.ratios.get(name, math.nan) for r in rows]

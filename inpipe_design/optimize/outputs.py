@@ -159,19 +159,20 @@ def _finite(value: Any) -> Any:
     return value
 
 
-def _cell(value: Any) -> str:
+def _cell(value: Any, unset: str = "-") -> str:
     if value is None:
-        return "-"
+        return unset
     if isinstance(value, float):
         return f"{value:.5g}"
     return str(value)
 
 
-def comparison_text(rows: list[dict[str, Any]]) -> str:
-    """The comparison as an aligned text table (a failing ratio is marked FAIL)."""
-    table = [("", "quantity", "baseline", "optimum", "unit")]
+def comparison_text(rows: list[dict[str, Any]], found: str = "optimum") -> str:
+    """The comparison as an aligned text table (a failing ratio is marked FAIL); ``found`` heads the new column."""
+    table = [("", "quantity", "baseline", found, "unit")]
     for row in rows:
-        base, best = _cell(row["baseline"]), _cell(row["optimum"])
+        base = _cell(row["baseline"], "(default)" if row["kind"] == "variable" else "-")
+        best = _cell(row["optimum"])
         if row["kind"] == "margin ratio":
             base += "" if row.get("baseline_passed") is not False else " FAIL"
             best += "" if row.get("optimum_passed") is not False else " FAIL"
@@ -182,7 +183,8 @@ def comparison_text(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-def write_comparison_pdf(rows: list[dict[str, Any]], path: Path, *, title: str, subtitle: str) -> None:
+def write_comparison_pdf(rows: list[dict[str, Any]], path: Path, *, title: str, subtitle: str,
+                         found: str = "optimum") -> None:
     """The comparison table on A4 pages (vector text)."""
     import matplotlib
 
@@ -208,8 +210,7 @@ def write_comparison_pdf(rows: list[dict[str, Any]], path: Path, *, title: str, 
                 colors.append(["white", "white", *shade, "white"])
             ax = fig.add_axes((0.04, 0.04, 0.92, 0.87))
             ax.axis("off")
-            table = ax.table(cellText=cells, cellColours=colors, colLabels=["", "quantity", "baseline", "optimum",
-                                                                            "unit"],
+            table = ax.table(cellText=cells, cellColours=colors, colLabels=["", "quantity", "baseline", found, "unit"],
                              colWidths=[0.13, 0.5, 0.13, 0.13, 0.08], loc="upper left", cellLoc="left")
             table.auto_set_font_size(False)
             table.set_fontsize(7)

@@ -108,7 +108,8 @@ def run_optimize(plan: OptimizePlan, out: Path, *, executor: str = "serial", wor
     files.append(out / "convergence.png")
 
     rows = comparison_rows(plan, result)
-    text = comparison_text(rows)
+    found = "optimum" if result.feasible else "closest"
+    text = comparison_text(rows, found)
     (out / f"{COMPARISON_NAME}.txt").write_text(text + "\n", encoding="utf-8")
     from inpipe_design.report.output import dumps_json
 
@@ -116,7 +117,7 @@ def run_optimize(plan: OptimizePlan, out: Path, *, executor: str = "serial", wor
     subtitle = (f"spec {plan.origin}, base {plan.base_origin}, {plan.sense} {plan.objective}, method {result.method}, "
                 f"{len(result.history)} evaluations in {result.batches} batches, {date}")
     write_comparison_pdf(rows, out / f"{COMPARISON_NAME}.pdf", title=f"inpipe optimize {plan.name}: baseline vs "
-                         + ("optimum" if result.feasible else "closest candidate"), subtitle=subtitle)
+                         + ("optimum" if result.feasible else "closest candidate"), subtitle=subtitle, found=found)
     files += [out / f"{COMPARISON_NAME}.{ext}" for ext in ("txt", "json", "pdf")]
 
     explanation: list[str] = []

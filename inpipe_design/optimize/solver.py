@@ -24,10 +24,13 @@ from scipy.optimize import NonlinearConstraint, differential_evolution, minimize
 from inpipe_design.optimize.evaluate import CandidateRow, OptimizeContext, evaluate_candidates
 from inpipe_design.optimize.spec import OptimizePlan
 
-__all__ = ["Evaluation", "OptimizeResult", "Problem", "run_optimizer", "FEASIBILITY_SLACK", "FD_STEP"]
+__all__ = ["Evaluation", "OptimizeResult", "Problem", "run_optimizer", "candidates", "violation", "FEASIBILITY_SLACK",
+           "FD_STEP", "STALL_GENERATIONS"]
 
 #: The solver asks each ratio for this much more than 1, so a point on an active constraint passes ``>= 1``.
 FEASIBILITY_SLACK = 1e-4
+#: Differential evolution stops after this many generations without a better candidate.
+STALL_GENERATIONS = 15
 #: Forward finite-difference step in the [0, 1] scaled variables.
 FD_STEP = 1e-4
 #: Scaled objective of a candidate whose steps failed (no objective), ~1000x the baseline.
@@ -165,7 +168,7 @@ def _lookup(data: dict, key: str) -> Any:
     return node
 
 
-def _slsqp(problem: Problem, start: np.ndarray, choice_part: np.ndarray, max_iterations: int = 200) -> Any:
+def _slsqp(problem: Problem, start: np.ndarray, choice_part: np.ndarray, max_iterations: int = 100) -> Any:
     """SLSQP over the continuous variables with the choices fixed at ``choice_part``."""
     def full(u: np.ndarray) -> np.ndarray:
         return np.concatenate([np.asarray(u, dtype=float), choice_part])
@@ -188,7 +191,7 @@ def _slsqp(problem: Problem, start: np.ndarray, choice_part: np.ndarray, max_ite
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         return minimize(fun, start, jac=lambda u: grads(u)[0], method="SLSQP", bounds=[(0.0, 1.0)] * len(start),
-                        constraints=constraints, options={"maxiter": max_iterations, "ftol": 1e-7})
+                        constraints=constraints, options={"maxiter": max_iterations, "ftol": 1e-6})
 
 
 def _gradients_with(problem: Problem, u: np.ndarray, choice_part: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -216,7 +219,7 @@ def _differential_evolution(problem: Problem, start: np.ndarray, seed: int) -> A
     n = problem.n_continuous + problem.n_choices
     bounds = [(0.0, 1.0)] * problem.n_continuous + [(0, len(c.values) - 1) for c in problem.plan.choices]
     integrality = [False] * problem.n_continuous + [True] * problem.n_choices
-    popsize = 10 if n > 1 else 15
+    popsize = 8 if n > 1 else 15
     members = max(5, popsize * n)
     budget = problem.plan.max_evaluations - len(problem.history)
     max_generations = max(1, budget // members - 1)
@@ -236,21 +239,41 @@ def _differential_evolution(problem: Problem, start: np.ndarray, seed: int) -> A
         return values if np.asarray(x).ndim > 1 else values[:, 0]
 
     constraints = (NonlinearConstraint(constraint, 0.0, np.inf),) if problem.constraint_names else ()
+    stall = {"best": None, "generations": 0}
+
+    def stalled(intermediate_result) -> bool:
+        """Stop when the best candidate (feasible objective, else the smallest shortfall) has not improved for
+        :data:`STALL_GENERATIONS` generations; DE's own test never fires while no member is feasible."""
+        best, feasible = _best(problem)
+        score = (0 if feasible else 1, problem.objective(best) if feasible else violation(best,
+                                                                                          problem.constraint_names))
+        previous = stall["best"]
+        improved = previous is None or score[0] < previous[0] or (
+            score[0] == previous[0] and score[1] < previous[1] - 1e-6 * max(1.0, abs(previous[1])))
+        stall["best"], stall["generations"] = (score, 0) if improved else (previous, stall["generations"] + 1)
+        return stall["generations"] >= STALL_GENERATIONS
+
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return differential_evolution(objective, bounds, constraints=constraints, integrality=integrality,
                                       vectorized=True, updating="deferred", polish=False, popsize=popsize,
-                                      maxiter=max_generations, tol=1e-3, rng=seed, x0=start,
-                                      init="latinhypercube")
+                                      maxiter=max_generations, tol=0.01, rng=seed, x0=start,
+                                      init="latinhypercube", callback=stalled)
 
 
 def _best(problem: Problem, rows: list[CandidateRow] | None = None) -> tuple[CandidateRow, bool]:
     """The best feasible candidate evaluated so far, else the one closest to feasibility."""
-    rows = rows if rows is not None else [e.row for e in problem.history]
+    rows = rows if rows is not None else candidates(problem.history)
     feasible = [r for r in rows if r.feasible and all(r.ratios.get(n, 0.0) >= 1.0 for n in problem.constraint_names)]
     if feasible:
         return min(feasible, key=problem.objective), True
     return min(rows, key=lambda r: (violation(r, problem.constraint_names), problem.objective(r))), False
+
+
+def candidates(history: list[Evaluation]) -> list[CandidateRow]:
+    """The rows of the searched candidates: every evaluation but the base design's own (it may lie outside the
+    bounds or the choices)."""
+    return [e.row for e in history if e.phase != "baseline"]
 
 
 def violation(row: CandidateRow, names: tuple[str, ...]) -> float:
@@ -309,13 +332,33 @@ def run_optimizer(plan: OptimizePlan, context: OptimizeContext) -> OptimizeResul
                           message=message.strip("; "), seconds=time.perf_counter() - started, phases=phases)
 
 
+#: After differential evolution, SLSQP refines the best member of this many of the best choice combinations.
+POLISHED_COMBINATIONS = 2
+#: SLSQP iterations of one polish (the search already found the region).
+POLISH_ITERATIONS = 40
+
+
 def _polish(problem: Problem, x: np.ndarray, phases: list[str]) -> None:
-    """SLSQP on the continuous variables from the best member, with its choices fixed."""
-    best, feasible = _best(problem)
+    """SLSQP on the continuous variables from the best member of each of the best few choice combinations (the
+    choices fixed): differential evolution finds the region, SLSQP the edge of the feasible set in it."""
     if not problem.n_continuous:
         return
-    key = next((k for k, r in problem.cache.items() if r is best), None)
-    point = np.array(key, dtype=float) if key is not None else np.asarray(x, dtype=float)
+    by_choice: dict[tuple, list[tuple]] = {}
+    for key, row in problem.cache.items():
+        by_choice.setdefault(tuple(key[problem.n_continuous:]), []).append((key, row))
+    ranked = []
+    for members in by_choice.values():
+        key, row = min(members, key=lambda m: (not m[1].feasible,
+                                               problem.objective(m[1]) if m[1].feasible else
+                                               violation(m[1], problem.constraint_names)))
+        ranked.append(((not row.feasible, problem.objective(row) if row.feasible else
+                        violation(row, problem.constraint_names)), key))
+    ranked.sort()
+    if ranked and not ranked[0][0][0]:  # some combination has a passing member: polish only those that do
+        ranked = [r for r in ranked if not r[0][0]]
     problem.phase = "polish"
-    _slsqp(problem, point[: problem.n_continuous], point[problem.n_continuous:])
-    phases.append("polish (slsqp)")
+    for _, key in ranked[:POLISHED_COMBINATIONS]:
+        point = np.array(key, dtype=float)
+        _slsqp(problem, point[: problem.n_continuous], point[problem.n_continuous:], POLISH_ITERATIONS)
+    count = min(len(ranked), POLISHED_COMBINATIONS)
+    phases.append(f"polish (slsqp, {count} choice combination{'' if count == 1 else 's'})")

@@ -57,7 +57,8 @@ def size_spring(config: DesignConfig, result: SpringCharacterization) -> Extensi
         **fixed,
     )
     if fixed:
-        wire_step = dataclasses.replace(sizing.steps[1], name="Spring wire diameter (fixed by spring.design.wire_diameter)",
+        wire_step = dataclasses.replace(sizing.steps[1],
+                                        name="Spring wire diameter (fixed by spring.design.wire_diameter)",
                                         formula="d = spring.design.wire_diameter; checked: K_W 8 F (C d) / (pi d^3) "
                                                 "<= f A / d^m, sigma_A and tau_B below their allowables")
         sizing.steps[1] = wire_step
