@@ -19,7 +19,7 @@ from inpipe_design.sweep.executors import chunked, local_workers, run_chunks
 from inpipe_design.sweep.points import SweepPoint
 from inpipe_design.verify.margins import margin_column, margin_name_of_column
 
-__all__ = ["OptimizeContext", "CandidateRow", "make_context", "evaluate_candidates", "bound_name"]
+__all__ = ["OptimizeContext", "CandidateRow", "make_context", "evaluate_candidates", "bound_name", "check_names"]
 
 
 @dataclass
@@ -124,3 +124,56 @@ def evaluate_candidates(context: OptimizeContext, candidates: list[dict[str, Any
         for row in chunk_rows:
             rows[int(row["point_index"])] = row
     return [_to_candidate(context, dict(c), rows[start + i]) for i, c in enumerate(candidates)]
+
+
+def _suggestion(name: str, names: list[str]) -> str:
+    import difflib
+
+    close = difflib.get_close_matches(name, names, n=1, cutoff=0.6)
+    if not close:  # every word of the given name in one output: 'spring.peak_force' -> 'spring.peak_spring_force_N'
+        words = [w for w in name.replace(".", "_").split("_") if w]
+        close = [n for n in names if all(w in n for w in words)][:1]
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+def check_names(context: OptimizeContext, origin: str, sense: str, rows: list[CandidateRow]) -> None:
+    """A spec whose objective, output bounds or margin patterns match nothing is a bad spec (exit 2).
+
+    Said after the first evaluations: the outputs and margins of a step are known once it ran. ``rows`` are the
+    first candidates; those whose steps failed say nothing about names and are skipped.
+    """
+    from inpipe_design.errors import ConfigError
+
+    good = [r for r in rows if not r.error]
+    if not good:
+        return
+    outputs = good[0].outputs
+    wanted = [("objective." + sense, context.objective)] if context.objective != MIN_MARGIN_RATIO else []
+    wanted += [(f"constraints (output {b.output})", b.output) for b in context.output_bounds]
+    for label, name in wanted:
+        value = outputs.get(name)
+        if isinstance(value, int | float) and not isinstance(value, bool):
+            continue
+        every = _all_outputs(context)
+        raise ConfigError(f"{origin}: {label} = {name!r}: not a numeric output of the steps "
+                          f"{', '.join(context.sweep.steps)}{_suggestion(name, every)}; outputs are <step>.<key> "
+                          f"paths into a step's JSON (inpipe <step> --json)")
+    names = set().union(*(r.ratios for r in good))
+    for pattern in context.margin_patterns:
+        if not any(fnmatch.fnmatchcase(n, pattern) for n in names):
+            margins = sorted(n for n in names if " " not in n)
+            raise ConfigError(f"{origin}: constraints: {pattern!r} matches no margin of the steps "
+                              f"{', '.join(context.sweep.steps)}{_suggestion(pattern, margins)}; margins: "
+                              f"{', '.join(margins)}")
+
+
+def _all_outputs(context: OptimizeContext) -> list[str]:
+    """Every numeric output name of the base design's steps (one evaluation that records them all)."""
+    from dataclasses import replace
+
+    from inpipe_design.sweep.evaluate import evaluate_chunk
+
+    sweep = replace(context.sweep, record_outputs=None)
+    row = evaluate_chunk(sweep, [SweepPoint(index=-1, point_id="names", inputs={})])[0]
+    return sorted(k[len("output."):] for k, v in row.items() if k.startswith("output.")
+                  and isinstance(v, int | float) and not isinstance(v, bool))

@@ -23,9 +23,9 @@ from inpipe_design.optimize.outputs import (
     write_convergence,
 )
 from inpipe_design.optimize.solver import OptimizeResult, run_optimizer
-from inpipe_design.optimize.spec import MIN_MARGIN_RATIO, OptimizePlan
+from inpipe_design.optimize.spec import OptimizePlan
 
-__all__ = ["OptimizeOutcome", "run_optimize", "check_objective_found", "REPORT_SUBDIR", "COMPARISON_NAME"]
+__all__ = ["OptimizeOutcome", "run_optimize", "REPORT_SUBDIR", "COMPARISON_NAME"]
 
 REPORT_SUBDIR = "report"
 COMPARISON_NAME = "comparison"
@@ -46,29 +46,6 @@ class OptimizeOutcome:
     @property
     def passed(self) -> bool:
         return self.result.feasible and self.verify_passed is not False
-
-
-def check_objective_found(plan: OptimizePlan, result: OptimizeResult) -> None:
-    """A spec whose objective or constraint patterns match nothing is a bad spec (exit 2), said after the first
-    evaluations (the outputs of a step are only known once it ran)."""
-    import difflib
-
-    rows = [e.row for e in result.history if not e.row.error]
-    where = plan.origin
-    if rows and plan.objective != MIN_MARGIN_RATIO and plan.objective not in rows[0].outputs:
-        names = sorted(k for k in rows[0].outputs)
-        close = difflib.get_close_matches(plan.objective, names, n=1, cutoff=0.6)
-        hint = f" (did you mean '{close[0]}'?)" if close else ""
-        raise ConfigError(f"{where}: objective.{plan.sense} = {plan.objective!r}: not a numeric output of the steps "
-                          f"{', '.join(plan.steps)}{hint}; outputs are <step>.<key> of the step's JSON")
-    if rows:
-        names = set().union(*(r.ratios for r in rows))
-        import fnmatch
-
-        for pattern in plan.margin_patterns:
-            if not any(fnmatch.fnmatchcase(n, pattern) for n in names):
-                raise ConfigError(f"{where}: constraints: {pattern!r} matches no margin of the steps "
-                                  f"{', '.join(plan.steps)}; margins: {', '.join(sorted(names))}")
 
 
 def _dask_client(executor: str, workers: int | None, scheduler: str | None) -> tuple[Any, Any]:
@@ -92,7 +69,6 @@ def run_optimize(plan: OptimizePlan, out: Path, *, executor: str = "serial", wor
             client.close()
         if cluster is not None:
             cluster.close()
-    check_objective_found(plan, result)
     date = today or dt.date.today().isoformat()
     try:
         out.mkdir(parents=True, exist_ok=True)

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import NonlinearConstraint, differential_evolution, minimize
 
-from inpipe_design.optimize.evaluate import CandidateRow, OptimizeContext, evaluate_candidates
+from inpipe_design.optimize.evaluate import CandidateRow, OptimizeContext, check_names, evaluate_candidates
 from inpipe_design.optimize.spec import OptimizePlan
 
 __all__ = ["Evaluation", "OptimizeResult", "Problem", "run_optimizer", "candidates", "violation", "FEASIBILITY_SLACK",
@@ -297,6 +297,7 @@ def run_optimizer(plan: OptimizePlan, context: OptimizeContext) -> OptimizeResul
     problem.phase = "start"
     first = problem.evaluate([start])
     problem.set_up([baseline_row, *first])
+    check_names(context, plan.origin, plan.sense, [baseline_row, *first])
     method = plan.method
     if method == "auto":
         method = "slsqp" if not plan.choices else "differential_evolution"
@@ -333,7 +334,7 @@ def run_optimizer(plan: OptimizePlan, context: OptimizeContext) -> OptimizeResul
 
 
 #: After differential evolution, SLSQP refines the best member of this many of the best choice combinations.
-POLISHED_COMBINATIONS = 2
+POLISHED_COMBINATIONS = 4
 #: SLSQP iterations of one polish (the search already found the region).
 POLISH_ITERATIONS = 40
 
@@ -354,8 +355,6 @@ def _polish(problem: Problem, x: np.ndarray, phases: list[str]) -> None:
         ranked.append(((not row.feasible, problem.objective(row) if row.feasible else
                         violation(row, problem.constraint_names)), key))
     ranked.sort()
-    if ranked and not ranked[0][0][0]:  # some combination has a passing member: polish only those that do
-        ranked = [r for r in ranked if not r[0][0]]
     problem.phase = "polish"
     for _, key in ranked[:POLISHED_COMBINATIONS]:
         point = np.array(key, dtype=float)
