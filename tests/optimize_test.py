@@ -177,3 +177,18 @@ def test_inpipe_design_passes_on_optimized_yaml(tmp_path, monkeypatch):
     assert result.exit_code == 0, result.stdout + result.stderr
     design = runner.invoke(app, ["design", "out/optimized.yaml", "--out", "design", "-q"])
     assert design.exit_code == 0, design.stdout + design.stderr
+
+
+def test_dask_executor_gives_the_serial_history(cli, tmp_path):
+    spec = _spec(tmp_path, {
+        "set": {"robot.traction_per_wheel": "6 N"},
+        "variables": {"spring.stiffness": {"low": "20 kN/m", "high": "60 kN/m"}},
+        "choices": {"spring.design.wire_diameter": ["5 mm", "6 mm"]},
+        "objective": {"minimize": "spring.peak_spring_force_N"},
+        "steps": ["spring"], "verify": "none", "max_evaluations": 40,
+    })
+    serial = cli("optimize", spec, "--out", tmp_path / "serial")
+    dask = cli("optimize", spec, "--out", tmp_path / "dask", "--executor", "dask", "--workers", "1")
+    assert serial.exit_code == dask.exit_code == 0, serial.stdout + dask.stdout + dask.stderr
+    pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "serial" / "history.csv"),
+                                  pd.read_csv(tmp_path / "dask" / "history.csv"))

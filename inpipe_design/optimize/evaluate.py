@@ -19,7 +19,8 @@ from inpipe_design.sweep.executors import chunked, local_workers, run_chunks
 from inpipe_design.sweep.points import SweepPoint
 from inpipe_design.verify.margins import margin_column, margin_name_of_column
 
-__all__ = ["OptimizeContext", "CandidateRow", "make_context", "evaluate_candidates", "bound_name", "check_names"]
+__all__ = ["OptimizeContext", "CandidateRow", "make_context", "evaluate_candidates", "bound_name", "check_names",
+           "close_workers"]
 
 
 @dataclass
@@ -36,6 +37,8 @@ class OptimizeContext:
     #: A Dask client kept for the whole run (a LocalCluster per batch would cost seconds each).
     client: Any = None
     evaluations: int = 0
+    pool: Any = field(default=None, repr=False)
+    shared: Any = field(default=None, repr=False)
 
 
 @dataclass
@@ -101,6 +104,39 @@ def _to_candidate(context: OptimizeContext, overrides: dict[str, Any], row: dict
                         outputs=outputs)
 
 
+def _run(context: OptimizeContext, chunks: list[list[SweepPoint]]):
+    """The chunks' rows. One run has many small batches, so the workers outlive a batch: a process pool (or the
+    Dask client with the context scattered once) is kept in the context until :func:`close_workers`."""
+    if context.executor == "processes":
+        from inpipe_design.sweep import executors
+
+        if context.pool is None:
+            from concurrent.futures import ProcessPoolExecutor
+
+            context.pool = ProcessPoolExecutor(max_workers=local_workers(context.workers),
+                                               mp_context=executors._start_forkserver(),
+                                               initializer=executors._init_worker,
+                                               initargs=(context.sweep, executors._inpipe_environment()))
+        return list(context.pool.map(executors._evaluate_in_worker, chunks))
+    if context.executor == "dask" and context.client is not None:
+        from inpipe_design.sweep.evaluate import evaluate_chunk
+
+        if context.shared is None:
+            context.shared = context.client.scatter(context.sweep, broadcast=True, hash=False)
+        futures = context.client.map(evaluate_chunk, [context.shared] * len(chunks), chunks, pure=False)
+        return context.client.gather(futures)
+    return run_chunks(context.sweep, chunks, context.executor, workers=context.workers,
+                      scheduler=context.scheduler, client=context.client)
+
+
+def close_workers(context: OptimizeContext) -> None:
+    """Shut down the process pool of a run (the Dask client belongs to its caller)."""
+    if context.pool is not None:
+        context.pool.shutdown(wait=True, cancel_futures=True)
+        context.pool = None
+    context.shared = None
+
+
 def evaluate_candidates(context: OptimizeContext, candidates: list[dict[str, Any]]) -> list[CandidateRow]:
     """Rows of a batch of candidates (``config key -> SI value`` overrides of the base design), in order.
 
@@ -119,8 +155,7 @@ def evaluate_candidates(context: OptimizeContext, candidates: list[dict[str, Any
         workers = context.workers or (local_workers(None) if context.scheduler is None else 4)
         chunks = chunked(points, max(1, math.ceil(len(points) / workers)))
     rows: dict[int, dict[str, Any]] = {}
-    for chunk_rows in run_chunks(context.sweep, chunks, context.executor, workers=context.workers,
-                                 scheduler=context.scheduler, client=context.client):
+    for chunk_rows in _run(context, chunks):
         for row in chunk_rows:
             rows[int(row["point_index"])] = row
     return [_to_candidate(context, dict(c), rows[start + i]) for i, c in enumerate(candidates)]

@@ -10,7 +10,7 @@ from typing import Any
 
 from inpipe_design.errors import ConfigError
 from inpipe_design.optimize.diagnose import binding_constraints, infeasibility_report
-from inpipe_design.optimize.evaluate import make_context
+from inpipe_design.optimize.evaluate import close_workers, make_context
 from inpipe_design.optimize.outputs import (
     CLOSEST_YAML,
     HISTORY_NAME,
@@ -61,10 +61,11 @@ def run_optimize(plan: OptimizePlan, out: Path, *, executor: str = "serial", wor
     """Optimize, then (when a passing point was found) write optimized.yaml, verify it and write its report."""
     out = Path(out)
     client, cluster = _dask_client(executor, workers, scheduler)
+    context = make_context(plan, executor=executor, workers=workers, scheduler=scheduler, client=client)
     try:
-        context = make_context(plan, executor=executor, workers=workers, scheduler=scheduler, client=client)
         result = run_optimizer(plan, context)
     finally:
+        close_workers(context)
         if client is not None:
             client.close()
         if cluster is not None:
