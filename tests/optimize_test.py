@@ -166,15 +166,18 @@ def test_inpipe_design_passes_on_optimized_yaml(tmp_path, monkeypatch):
     from inpipe_design.cli.main import app
 
     runner = CliRunner()
+    # The smallest anchor pin that passes (the paper's 0.2 in pin has a bending ratio of 1.07): the optimum
+    # changes no input of the dynamics, so the steps after the spring can come from the step cache.
     spec = _spec(tmp_path, {
-        "variables": {"spring.free_length": {"low": "100 mm", "high": "112 mm"}},
-        "choices": {"spring.design.wire_diameter": ["5.5 mm", "6 mm"]},
-        "objective": {"minimize": "spring.peak_spring_force_N"},
+        "variables": {"pins.diameter": {"low": "0.1 in", "high": "0.3 in"}},
+        "objective": {"minimize": "spring.pins.diameter_m"},
         "steps": ["spring"], "verify": "none", "max_evaluations": 200,
     })
     monkeypatch.chdir(tmp_path)
     result = runner.invoke(app, ["optimize", str(spec), "--out", "out"])
     assert result.exit_code == 0, result.stdout + result.stderr
+    pin = load_config(tmp_path / "out" / "optimized.yaml").pins.diameter
+    assert pin < 0.2 * 0.0254  # smaller than the paper's pin, whose bending margin is not tight
     design = runner.invoke(app, ["design", "out/optimized.yaml", "--out", "design", "-q"])
     assert design.exit_code == 0, design.stdout + design.stderr
 

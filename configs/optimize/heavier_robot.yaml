@@ -14,7 +14,10 @@ variables:
 choices:
   spring.design.wire_diameter: ["3 mm", "4 mm", "5 mm", "6 mm"]
 objective: {minimize: spring.peak_spring_force_N}
-constraints: all_margins
+constraints:
+  - all_margins
+  # As in spring_anchor.yaml: a press for the tilted experiments' righting torque (checked by the verify run).
+  - {output: spring.wheel_normal_force_N, min: "100 N"}
 steps: [spring, motor, battery]
 verify: design
 method: auto
