@@ -195,3 +195,13 @@ def test_dask_executor_gives_the_serial_history(cli, tmp_path):
     assert serial.exit_code == dask.exit_code == 0, serial.stdout + dask.stdout + dask.stderr
     pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "serial" / "history.csv"),
                                   pd.read_csv(tmp_path / "dask" / "history.csv"))
+
+
+@pytest.mark.parametrize("name", ["spring_anchor", "heavier_robot", "robust_margin"])
+def test_example_specs_load(name, monkeypatch):
+    from inpipe_design.optimize.spec import load_optimize_spec
+
+    monkeypatch.chdir(REPO)  # their base is configs/paper.yaml, relative to the repository as in the docs
+    plan = load_optimize_spec(REPO / "configs" / "optimize" / f"{name}.yaml")
+    assert plan.verify is not None and "simulate" in plan.verify
+    assert plan.variables
