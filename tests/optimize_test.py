@@ -28,10 +28,36 @@ def _json(result) -> dict:
     return json.loads(result.stdout)
 
 
+def _k_required_by_virtual_work() -> float:
+    """K_required of configs/paper.yaml with f_s = 6 N, by hand: the top arm's balance about the hinge O with the
+    spring's torque from virtual work, F_spring ds/dbeta (a central difference of the spring length), not from the
+    model's moment arm d = a t sin(beta) / s.
+
+    r_O = 50 mm, l = 210 mm, R_w = 25 mm, a = 103 mm, t = 36 mm, no anchor offsets, s0 = sqrt(a^2 + t^2) (the
+    default free length), m = 2 kg, mu_s = 0.8; beta = asin((H - r_O - R_w) / l); the top wheel must press
+    N_req = f_s / mu_s + m g (paper eq 17, Fig. 8a), its lever l cos(beta), traction's lever H - r_O
+    (docs/spring.md section 6); K_required = max over 4.5-11 in of the torque / ((s - s0) |ds/dbeta|).
+    """
+    import numpy as np
+
+    r_o, arm, r_w, a, t, mass, mu, f_s = 0.050, 0.210, 0.025, 0.103, 0.036, 2.0, 0.8, 6.0
+    radius = np.linspace(4.5 * 0.0254, 11 * 0.0254, 200_001)
+    beta = np.arcsin((radius - r_o - r_w) / arm)
+
+    def length(b):
+        return np.sqrt(a * a + t * t + 2 * a * t * np.cos(b))
+
+    h = 1e-7
+    ds_dbeta = np.abs((length(beta + h) - length(beta - h)) / (2 * h))
+    n_req = f_s / mu + mass * 9.80665
+    torque = n_req * arm * np.cos(beta) + f_s * (radius - r_o)
+    return float(np.max(torque / ((length(beta) - math.hypot(a, t)) * ds_dbeta)))
+
+
 def test_minimize_stiffness_lands_on_k_required(cli, tmp_path):
     # Minimizing K subject to the rolling margin alone: the optimum is the smallest K whose press makes the top
-    # wheel roll at every radius, i.e. K_required = max_H G(H) (paper eq 16), which the spring step computes
-    # as the maximum of F_required / (s - s0), not by searching the rolling margin.
+    # wheel roll at every radius, i.e. K_required = max_H G(H) (paper eq 16): 40.57 kN/m by the hand calculation
+    # below (virtual work), and the spring step's own maximum of F_required / (s - s0), not a search.
     fixed = {"robot.traction_per_wheel": "6 N"}
     spec = _spec(tmp_path, {
         "set": fixed,
@@ -47,6 +73,7 @@ def test_minimize_stiffness_lands_on_k_required(cli, tmp_path):
     spring = _json(cli("spring", "--json", "--set", "robot.traction_per_wheel=6 N"))
     k_required = spring["stiffness_required_N_per_m"]
     assert k_optimum == pytest.approx(k_required, rel=1e-3)
+    assert k_optimum == pytest.approx(_k_required_by_virtual_work(), rel=1e-3)
     assert k_optimum >= k_required  # the optimum passes, so it cannot be below
     assert document["optimum"]["ratios"]["spring.rolling_margin"] == pytest.approx(1.0, abs=2e-3)
     assert document["constraints"] == ["spring.rolling_margin"]
