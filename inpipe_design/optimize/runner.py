@@ -76,6 +76,7 @@ def run_optimize(plan: OptimizePlan, out: Path, *, executor: str = "serial", wor
     except OSError as exc:
         raise ConfigError(f"--out {out}: cannot create the folder ({exc.strerror or exc})") from None
     files: list[Path] = []
+    _drop_stale(out)
 
     frame = history_frame(plan, result)
     frame.to_parquet(out / f"{HISTORY_NAME}.parquet", index=False)
@@ -114,6 +115,19 @@ def run_optimize(plan: OptimizePlan, out: Path, *, executor: str = "serial", wor
         explanation = infeasibility_report(plan, result)
     return OptimizeOutcome(plan=plan, result=result, verify_passed=verify_passed, verify_failed=verify_failed,
                            files=files, explanation=explanation, comparison=rows)
+
+
+def _drop_stale(out: Path) -> None:
+    """An earlier run's optimum (or closest point) and its report must not outlive this run in the folder."""
+    import shutil
+
+    from inpipe_design.report.folder import REPORT_MARKER
+
+    for name in (OPTIMIZED_YAML, CLOSEST_YAML):
+        (out / name).unlink(missing_ok=True)
+    report = out / REPORT_SUBDIR
+    if (report / REPORT_MARKER).is_file():
+        shutil.rmtree(report)
 
 
 def _verify(path: Path, steps: tuple[str, ...], report_dir: Path) -> tuple[bool, list[str], list[Path]]:
