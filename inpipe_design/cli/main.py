@@ -14,6 +14,7 @@ from inpipe_design.cli.export_cmd import export
 from inpipe_design.cli.lqr_cmd import lqr
 from inpipe_design.cli.motor_cmd import motor
 from inpipe_design.cli.pid_cmd import pid
+from inpipe_design.cli.region_cmd import region
 from inpipe_design.cli.simulate_cmd import simulate
 from inpipe_design.cli.spring_cmd import spring
 from inpipe_design.cli.sweep_cmd import sweep
@@ -52,6 +53,7 @@ app.command("check")(check)
 app.command("pid")(pid)
 app.command("lqr")(lqr)
 app.command("simulate")(simulate)
+app.command("region")(region)
 app.command("derive")(derive)
 app.command("export")(export)
 

@@ -17,6 +17,7 @@ from inpipe_design.config.fields import Qty, SafeName, Section
 from inpipe_design.config.schema_control import Control, Criteria, Scenario, Sensors, Simulation
 from inpipe_design.config.schema_dynamics import Dynamics, Inertia
 from inpipe_design.config.schema_power import Battery, Drag, Flow, Motor
+from inpipe_design.config.schema_region import Region
 
 __all__ = ["Pipe", "Arm", "Robot", "SpringDesign", "Spring", "Pins", "DesignConfig"]
 
@@ -117,6 +118,7 @@ class DesignConfig(Section):
     scenarios: list[Scenario] = Field(default_factory=list)
     criteria: Criteria = Field(default_factory=Criteria)
     simulation: Simulation = Field(default_factory=Simulation)
+    region: Region = Field(default_factory=Region)
 
     _sources: dict[str, str] = PrivateAttr(default_factory=dict)
     _origin: str = PrivateAttr(default="<defaults>")

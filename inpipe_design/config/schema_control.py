@@ -214,6 +214,9 @@ class Criteria(Section):
     velocity_band: Qty("dimensionless", gt=0, le=1, doc="relative band of the velocity settling time") = 0.1
     max_velocity_error: Qty("dimensionless", ge=0, le=1, doc="relative steady velocity error at the end") = 0.05
     max_slip_ratio: Qty("dimensionless", gt=0, doc="largest traction / (mu_s N) of any wheel at any time") = 1.0
+    min_recoverable_tilt: Qty("angle", ge=0, le=math.pi / 2, doc="smallest initial tilt sqrt(phi0^2 + psi0^2) the "
+                              "region of attraction may fail to recover from (region.min_unrecovered_tilt)") = (
+        math.radians(15))
 
 
 class Simulation(Section):

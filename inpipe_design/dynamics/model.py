@@ -300,7 +300,7 @@ class DynamicModel:
     def arm_angles_batch(self, phi, psi, params, start=None) -> np.ndarray:
         """beta_i for arrays of tilts, shape (..., 3); NaN where a wheel cannot reach the wall.
 
-        Newton's method from ``start`` (..., 3) when given and finite (e.g. the previous solution of an
+        Newton's method from ``start`` (..., 3) where given and finite (e.g. the previous solution of an
         integrator: 1-2 steps instead of ~5), else from the upright angle.
 
         Parameters
@@ -321,19 +321,28 @@ class DynamicModel:
         """
         p = _values(params)
         phi, psi = np.broadcast_arrays(np.asarray(phi, float), np.asarray(psi, float))
-        if start is not None and np.shape(start) == phi.shape + (3,) and np.all(np.isfinite(start)):
-            b = [np.array(start[..., i], dtype=float) for i in range(3)]
-        else:
-            upright = upright_arm_angle(p)
-            b = [np.full(phi.shape, upright, dtype=float) for _ in range(3)]
+        shape = phi.shape
+        upright = upright_arm_angle(p)
+        b = np.full((phi.size, 3), upright, dtype=float)
+        if start is not None and np.shape(start) == shape + (3,):
+            # Per element: a run of a batch that left the domain (NaN) starts from upright, the others keep their
+            # warm start.
+            warm = np.asarray(start, float).reshape(-1, 3)
+            b = np.where(np.isfinite(warm), warm, b)
+        phi_flat, psi_flat = phi.ravel(), psi.ravel()
         wall = self._m.wall_batch
+        # Only the elements not yet converged are iterated: one slow element (a run at the edge of the domain)
+        # must not cost the whole batch its iterations. A NaN step (no contact) counts as done, as before.
+        active = np.arange(phi.size)
         for _ in range(_NEWTON_MAX):
-            out = wall(phi, psi, *b, p)
-            steps = [out[i] / out[3 + i] for i in range(3)]
-            b = [b[i] - steps[i] for i in range(3)]
-            if max(float(np.nanmax(np.abs(s))) if s.size else 0.0 for s in steps) < _NEWTON_TOL:
+            if active.size == 0:
                 break
-        beta = np.stack(b, axis=-1)
+            out = wall(phi_flat[active], psi_flat[active], b[active, 0], b[active, 1], b[active, 2], p)
+            steps = np.stack([np.broadcast_to(np.asarray(out[i] / out[3 + i], float), active.shape)
+                              for i in range(3)], -1)
+            b[active] -= steps
+            active = active[np.any(np.abs(steps) >= _NEWTON_TOL, axis=1)]
+        beta = b.reshape(shape + (3,))
         beta[(beta <= 0.0) | (beta >= math.pi / 2)] = np.nan
         return beta
 

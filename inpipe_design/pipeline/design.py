@@ -21,6 +21,7 @@ from inpipe_design.pipeline.dynamics import DYNAMICS_CONFIG_KEYS, run_dynamics
 from inpipe_design.pipeline.lqr import run_lqr
 from inpipe_design.pipeline.motor import MOTOR_CONFIG_KEYS, run_motor
 from inpipe_design.pipeline.pid import run_pid
+from inpipe_design.pipeline.region import REGION_CONFIG_KEYS, run_region
 from inpipe_design.pipeline.result import StepResult
 from inpipe_design.pipeline.simulate import SIMULATE_CONFIG_KEYS, run_simulate
 from inpipe_design.pipeline.spring import run_spring
@@ -69,6 +70,10 @@ STEPS: list[StepSpec] = [
              config_keys=SIMULATE_CONFIG_KEYS,
              description="nonlinear closed loop over the scenarios at their supply, criteria (paper section V, "
                          "Figs. 13, 15)"),
+    StepSpec("region", run_region, needs=("drag", "dynamics", "lqr", "pid", "battery"),
+             config_keys=REGION_CONFIG_KEYS,
+             description="region of attraction: a grid of initial tilts through the batched closed loop, each point "
+                         "classified, the smallest unrecovered tilt against criteria.min_recoverable_tilt (issue 18)"),
 ]
 STEP_ORDER = [s.name for s in STEPS]
 
