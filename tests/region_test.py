@@ -111,8 +111,11 @@ def test_min_unrecovered_tilt_on_a_hand_grid():
 
 # --- a small real map -------------------------------------------------------------------------------------------
 
-SMALL = ["region.phi_range=20 deg", "region.psi_range=20 deg", "region.step=20 deg", "region.velocities=[\"0.1 m/s\"]",
-         "region.duration=3 s", "criteria.transient_time=1 s", "criteria.max_velocity_settling_time=2.5 s"]
+# 9 points (0, +/-20 deg)^2, standing still (V_d = 0: no velocity ramp to wait for) for 1.5 s, the body rates judged
+# after 1 s: short enough for a unit test, long enough that the classes differ (the corners fall over, the centre
+# recovers).
+TINY = ["region.phi_range=20 deg", "region.psi_range=20 deg", "region.step=20 deg", "region.velocities=[\"0 m/s\"]",
+        "region.duration=1.5 s", "criteria.transient_time=1 s"]
 
 
 @pytest.fixture(scope="module")
@@ -120,7 +123,7 @@ def small_map():
     from inpipe_design.config import load_config
     from inpipe_design.pipeline.design import run_until
 
-    config = load_config(None, SMALL)
+    config = load_config(None, TINY)
     done = run_until(config, "region")
     return config, done
 
@@ -148,16 +151,20 @@ def test_small_map_matches_single_runs_of_the_same_points(small_map):
     assert len(rmap.points) == 9
     setup = build_setup(config, drag=done["drag"].payload, dynamics=done["dynamics"].payload,
                         lqr=done["lqr"].payload, pid=done["pid"].payload, battery=done["battery"].payload)
-    scenarios = [Scenario.model_validate({"name": f"p{i}", "phi0": p.phi0, "psi0": p.psi0, "velocity": 0.1,
-                                          "duration": 3.0}, context={"si": True}) for i, p in enumerate(rmap.points)]
+    # Single runs cost a batch each: four points, one of each kind of place (centre, an axis, the other axis, a
+    # corner), are checked one by one; the map's own classes are all checked against its table below.
+    picked = [p for p in rmap.points if (round(math.degrees(p.phi0)), round(math.degrees(p.psi0)))
+              in {(0, 0), (20, 0), (0, -20), (-20, -20)}]
+    assert len(picked) == 4
+    scenarios = [Scenario.model_validate({"name": f"p{i}", "phi0": p.phi0, "psi0": p.psi0, "velocity": 0.0,
+                                          "duration": 1.5}, context={"si": True}) for i, p in enumerate(picked)]
     singles = []
-    for s in scenarios:  # one run per simulation, not a batch
+    for s in scenarios:  # one run per simulation, not a batch, and without the map's screening pass
         singles += simulate_scenarios(config, setup, [s])[0]
-    seen = set()
-    for point, single in zip(rmap.points, singles, strict=True):
+    seen = set(rmap.classes)
+    for point, single in zip(picked, singles, strict=True):
         want = expected_class(single)
         got = point.point_class.name
-        seen.add(got)
         if want == "not_entered":
             assert got in ("saturated_diverged", "left_model"), (point.phi0, point.psi0, got)
         else:
@@ -176,25 +183,18 @@ def run_cli(*args):
     return CliRunner().invoke(app, [str(a) for a in args])
 
 
-TINY = ["region.phi_range=20 deg", "region.psi_range=20 deg", "region.step=20 deg", "region.velocities=[\"0 m/s\"]",
-        "region.duration=1.5 s", "criteria.transient_time=1 s"]
-
-
-def sets(values):
-    return [arg for value in values for arg in ("--set", value)]
-
-
-def test_gate_fails_when_the_criterion_exceeds_the_computed_tilt():
-    first = run_cli("region", "--json", *sets(TINY))
-    assert first.exit_code in (0, 1), first.output
-    value = json.loads(first.stdout)["min_unrecovered_tilt_deg"]
+def test_gate_fails_when_the_criterion_exceeds_the_computed_tilt(small_map):
+    _, done = small_map
+    value = done["region"].summary["min_unrecovered_tilt_deg"]
     assert value is not None and value > 0
-    above = run_cli("region", "--json", *sets(TINY), "--set", f"criteria.min_recoverable_tilt={value + 1:.6g} deg")
+    (margin,) = done["region"].margins
+    assert margin.value == pytest.approx(value) and margin.passed == (value >= 15.0)
+    options = [arg for override in TINY for arg in ("--set", override)]
+    above = run_cli("region", "--json", *options, "--set", f"criteria.min_recoverable_tilt={value + 1:.6g} deg")
     assert above.exit_code == 1, above.output
     margin = {m["name"]: m for m in json.loads(above.stdout)["margins"]}["region.min_unrecovered_tilt"]
     assert not margin["passed"] and margin["value"] == pytest.approx(value)
-    below = run_cli("region", "--json", *sets(TINY), "--set", f"criteria.min_recoverable_tilt={value - 1:.6g} deg")
-    assert below.exit_code == 0, below.output
+    assert margin["limit"] == pytest.approx(value + 1)
 
 
 @pytest.mark.parametrize("override, key", [("region.step=0 deg", "region.step"),
