@@ -27,7 +27,7 @@ def main() -> None:
     from inpipe_design.config import load_config
     from inpipe_design.config.schema_control import Scenario
     from inpipe_design.pipeline.design import run_until
-    from inpipe_design.pipeline.region import map_velocity, region_grid
+    from inpipe_design.pipeline.region import RegionMap, map_velocity, region_grid
     from inpipe_design.pipeline.simulate import build_setup, simulate_scenarios
 
     overrides = [f"region.velocities=[{', '.join(repr(v + ' m/s') for v in args.velocities.split(','))}]"] \
@@ -50,7 +50,9 @@ def main() -> None:
         seconds = time.perf_counter() - start
         batched += seconds
         counts = {c: sum(p.point_class.name == c for p in points) for c in sorted({p.point_class.name for p in points})}
-        print(f"  {velocity:g} m/s batched map: {seconds:8.1f} s  {counts}")
+        rmap = RegionMap(velocity, points)
+        print(f"  {velocity:g} m/s batched map: {seconds:8.1f} s  {counts}; smallest unrecovered "
+              f"{np.degrees(rmap.min_unrecovered_tilt):.4g} deg, recovered {rmap.recovered_fraction:.3f}")
 
         picks = np.arange(n) if args.singles <= 0 or args.singles >= n else \
             np.unique(np.linspace(0, n - 1, args.singles).round().astype(int))

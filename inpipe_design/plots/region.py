@@ -39,7 +39,7 @@ def plot_region_map(phi0_deg, psi0_deg, classes, *, velocity: float, marks, limi
         mid = 0.5 * (values[1:] + values[:-1])
         return np.concatenate([[2 * values[0] - mid[0]], mid, [2 * values[-1] - mid[-1]]])
 
-    fig = Figure(figsize=(6.4, 5.6), layout="constrained")
+    fig = Figure(figsize=(8.6, 5.0), layout="constrained")
     ax = fig.add_subplot()
     ax.pcolormesh(edges(phis), edges(psis), grid, cmap=ListedColormap([CLASS_COLOURS[n] for n in names]),
                   vmin=-0.5, vmax=len(names) - 0.5, edgecolors="white", linewidth=0.3)
