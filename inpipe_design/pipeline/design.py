@@ -43,6 +43,17 @@ class StepSpec:
     needs: tuple[str, ...] = ()
     config_keys: tuple[str, ...] = ()
     description: str = ""
+    #: a config key path to a bool: when false, a run of the whole chain (no ``steps``) leaves this step out
+    enabled_by: str | None = None
+
+    def enabled(self, config: DesignConfig) -> bool:
+        """Whether a run of the whole chain includes this step."""
+        if self.enabled_by is None:
+            return True
+        node = config
+        for part in self.enabled_by.split("."):
+            node = getattr(node, part, None)
+        return bool(node)
 
 
 STEPS: list[StepSpec] = [
@@ -71,7 +82,7 @@ STEPS: list[StepSpec] = [
              description="nonlinear closed loop over the scenarios at their supply, criteria (paper section V, "
                          "Figs. 13, 15)"),
     StepSpec("region", run_region, needs=("drag", "dynamics", "lqr", "pid", "battery"),
-             config_keys=REGION_CONFIG_KEYS,
+             config_keys=REGION_CONFIG_KEYS, enabled_by="region.in_design",
              description="region of attraction: a grid of initial tilts through the batched closed loop, each point "
                          "classified, the smallest unrecovered tilt against criteria.min_recoverable_tilt (issue 18)"),
 ]

@@ -156,7 +156,8 @@ def run_design(config: DesignConfig, *, overrides: list[str] | None = None, cach
     needs them.
     """
     wanted = set(registry.steps_with_needs(steps)) if steps is not None else None
-    specs = [spec for spec in registry.STEPS if wanted is None or spec.name in wanted]
+    specs = [spec for spec in registry.STEPS
+             if (spec.name in wanted if wanted is not None else spec.enabled(config))]
     memo: dict[str, str] = {}
     records = {spec.name: StepRecord(spec.name, spec.description, tuple(spec.needs),
                                      registry.step_cache_key(config, spec.name, memo)) for spec in specs}
