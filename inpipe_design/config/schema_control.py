@@ -16,7 +16,6 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any, Literal
 
-import numpy as np
 from pydantic import BeforeValidator, Field, WithJsonSchema, model_validator
 
 from inpipe_design.config.fields import Qty, SafeName, Section, plain_number, shown_value
@@ -49,20 +48,20 @@ def _weights(size: int, *, positive_definite: bool, name: str):
                 raise ValueError(f"expected {shape}; got {len(value)} row(s) of length(s) {lengths}"[:200])
             result: Any = [[plain_number(item, f"row {i} column {j} = {shown_value(item, 40)}")
                             for j, item in enumerate(row)] for i, row in enumerate(value)]
-            matrix = np.array(result, dtype=float)
+            largest = max(abs(v) for row in result for v in row)
+            asymmetry = max(abs(result[i][j] - result[j][i]) for i in range(size) for j in range(size))
         else:
             if len(value) != size:
                 raise ValueError(f"expected {shape}; got {len(value)} number(s)")
             result = [plain_number(item, f"item {i} = {shown_value(item, 40)}") for i, item in enumerate(value)]
-            matrix = np.diag(result)
-        largest = float(np.max(np.abs(matrix)))
+            largest, asymmetry = max(abs(v) for v in result), 0.0
         if largest > MAX_WEIGHT:
             raise ValueError(f"a weight of {largest:.3g} is above {MAX_WEIGHT:.0e}, too large for the Riccati "
                              f"equation; scale Q and R down together (the gain depends on their ratio only)")
         scale = max(largest, 1.0)
-        if not np.allclose(matrix, matrix.T, atol=_TOL * scale, rtol=0.0):
+        if not asymmetry <= _TOL * scale:  # np.allclose(M, M.T, atol=_TOL * scale, rtol=0)
             raise ValueError("the matrix must be symmetric (row i, column j equal to row j, column i)")
-        smallest = float(np.min(np.linalg.eigvalsh(0.5 * (matrix + matrix.T))))
+        _, smallest = _largest_eigenvalue(result)
         if (smallest <= _TOL * scale) if positive_definite else (smallest < -_TOL * scale):
             floor = f"above {_TOL:.0e} x the largest entry" if positive_definite else ">= 0"
             raise ValueError(f"the matrix must be {need}: its smallest eigenvalue is {smallest:.3g}, and every "
@@ -78,10 +77,15 @@ def _weights(size: int, *, positive_definite: bool, name: str):
 
 
 def _largest_eigenvalue(weights: Any) -> tuple[float, float]:
-    """(largest, smallest) eigenvalue of a checked weight matrix or diagonal."""
+    """(largest, smallest) eigenvalue of a checked weight matrix or diagonal.
+
+    A diagonal's eigenvalues are its entries: no numpy then (kept out of ``config validate``'s start-up).
+    """
+    if not any(isinstance(row, list | tuple) for row in weights):  # a diagonal: its entries
+        return float(max(weights)), float(min(weights))
+    import numpy as np
+
     matrix = np.array(weights, dtype=float)
-    if matrix.ndim == 1:
-        matrix = np.diag(matrix)
     values = np.linalg.eigvalsh(0.5 * (matrix + matrix.T))
     return float(values[-1]), float(values[0])
 

@@ -19,8 +19,6 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from inpipe_design.pipeline.result import StepResult
 
 __all__ = ["to_jsonable", "dumps_json", "staged_folder", "swapped_folder", "write_step_files"]
@@ -39,9 +37,10 @@ def to_jsonable(value: Any, *, keep_nonfinite: bool = False) -> Any:
         return {str(k): plain(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
         return [plain(v) for v in value]
-    if isinstance(value, np.ndarray):
+    np = sys.modules.get("numpy")  # no numpy loaded: no numpy values (config commands start without it)
+    if np is not None and isinstance(value, np.ndarray):
         return plain(value.tolist())
-    if isinstance(value, np.generic):
+    if np is not None and isinstance(value, np.generic):
         return plain(value.item())
     if isinstance(value, float):
         return value if keep_nonfinite or math.isfinite(value) else None
