@@ -2,19 +2,30 @@
 
 from __future__ import annotations
 
-from inpipe_design.cli.common import ConfigArg, DebugOpt, JsonOpt, OutOpt, SetOpt, emit, guarded, load
+from inpipe_design.cli.common import (
+    ConfigArg,
+    DebugOpt,
+    JsonOpt,
+    NoCacheOpt,
+    OutOpt,
+    SetOpt,
+    emit,
+    guarded,
+    load,
+    run_chain,
+)
 from inpipe_design.cli.render import steps_text
-from inpipe_design.pipeline.design import run_until
 
 __all__ = ["battery"]
 
 
 def battery(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = False, out: OutOpt = None,
-            debug: DebugOpt = False) -> None:
+            no_cache: NoCacheOpt = False, debug: DebugOpt = False) -> None:
     """Battery for the target duration at the extreme condition: every iteration, margins, paper check."""
     with guarded(debug):
         cfg = load(config, set_)
-        results = run_until(cfg, "motor")  # the motor point against the selected pack's supply comes after it
+        # The motor point against the selected pack's supply comes after it.
+        results = run_chain(cfg, "motor", no_cache=no_cache, figures=out is not None)
         drag, result, motor = results["drag"], results["battery"], results["motor"]
         document = {"design": cfg.name, **result.to_json()}
         document["margins"] = [m.to_dict() for r in (result, motor) for m in r.margins]

@@ -24,6 +24,8 @@ __all__ = [
     "JsonOpt",
     "OutOpt",
     "DebugOpt",
+    "NoCacheOpt",
+    "run_chain",
     "guarded",
     "load",
     "emit",
@@ -54,6 +56,8 @@ OutOpt = Annotated[
                  metavar="DIR"),
 ]
 DebugOpt = Annotated[bool, typer.Option("--debug", help="Show the Python traceback of an error.")]
+NoCacheOpt = Annotated[bool, typer.Option("--no-cache", help="Recompute every step; do not read or write the "
+                                                            "step cache (INPIPE_CACHE_DIR).")]
 
 
 def err(message: str) -> None:
@@ -94,6 +98,19 @@ def guarded(debug: bool = False):
 
 def load(config_path: Path | None, overrides: list[str] | None) -> DesignConfig:
     return load_config(config_path, overrides or [])
+
+
+def run_chain(config: DesignConfig, last: str, *, include_last: bool = True, no_cache: bool = False,
+              figures: bool = False) -> dict[str, StepResult]:
+    """The chain up to step ``last`` through the step cache ``inpipe design`` shares (none with ``--no-cache``).
+
+    ``figures``: the command writes its figures (``--out``), so every step comes with them.
+    """
+    from inpipe_design.pipeline.cache import StepCache
+    from inpipe_design.pipeline.run import run_until_cached
+
+    return run_until_cached(config, last, include_last=include_last, cache=None if no_cache else StepCache(),
+                            draw_figures=figures)
 
 
 def is_bundled(origin: str | Path) -> bool:

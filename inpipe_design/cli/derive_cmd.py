@@ -7,9 +7,19 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from inpipe_design.cli.common import ConfigArg, DebugOpt, JsonOpt, OutOpt, SetOpt, emit, guarded, load
+from inpipe_design.cli.common import (
+    ConfigArg,
+    DebugOpt,
+    JsonOpt,
+    NoCacheOpt,
+    OutOpt,
+    SetOpt,
+    emit,
+    guarded,
+    load,
+    run_chain,
+)
 from inpipe_design.cli.render import steps_text
-from inpipe_design.pipeline.design import run_until
 
 __all__ = ["derive"]
 
@@ -56,11 +66,11 @@ def _matrix_text(name: str, matrix) -> str:
 
 
 def derive(config: ConfigArg = None, set_: SetOpt = None, latex: LatexOpt = False, as_json: JsonOpt = False,
-           out: OutOpt = None, debug: DebugOpt = False) -> None:
+           out: OutOpt = None, no_cache: NoCacheOpt = False, debug: DebugOpt = False) -> None:
     """Derive the robot's Lagrangian model and the auxiliary matrices A2, B2 of the stabilizer (eqs 1-3, 19-20)."""
     with guarded(debug):
         cfg = load(config, set_)
-        results = run_until(cfg, "dynamics")
+        results = run_chain(cfg, "dynamics", no_cache=no_cache, figures=out is not None)
         result = results["dynamics"]
         document = {"design": cfg.name, **result.to_json()}
 

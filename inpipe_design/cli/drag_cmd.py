@@ -2,19 +2,29 @@
 
 from __future__ import annotations
 
-from inpipe_design.cli.common import ConfigArg, DebugOpt, JsonOpt, OutOpt, SetOpt, emit, guarded, load
+from inpipe_design.cli.common import (
+    ConfigArg,
+    DebugOpt,
+    JsonOpt,
+    NoCacheOpt,
+    OutOpt,
+    SetOpt,
+    emit,
+    guarded,
+    load,
+    run_chain,
+)
 from inpipe_design.cli.render import steps_text
-from inpipe_design.pipeline.design import run_until
 
 __all__ = ["drag"]
 
 
 def drag(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = False, out: OutOpt = None,
-         debug: DebugOpt = False) -> None:
+         no_cache: NoCacheOpt = False, debug: DebugOpt = False) -> None:
     """Drag on the robot against the flow (or flow.drag_force from CFD) and the traction each wheel must give."""
     with guarded(debug):
         cfg = load(config, set_)
-        done = run_until(cfg, "spring")
+        done = run_chain(cfg, "spring", no_cache=no_cache, figures=out is not None)
         result, spring = done["drag"], done["spring"].summary
         # The traction couples with the spring's real press (docs/spring.md): show the spring step's answer too.
         coupled = {key: spring[key] for key in ("rolling_resistance_N", "wheel_normal_force_N", "coupling_iterations",

@@ -6,9 +6,19 @@ import math
 
 import numpy as np
 
-from inpipe_design.cli.common import ConfigArg, DebugOpt, JsonOpt, OutOpt, SetOpt, emit, guarded, load
+from inpipe_design.cli.common import (
+    ConfigArg,
+    DebugOpt,
+    JsonOpt,
+    NoCacheOpt,
+    OutOpt,
+    SetOpt,
+    emit,
+    guarded,
+    load,
+    run_chain,
+)
 from inpipe_design.cli.render import steps_text
-from inpipe_design.pipeline.design import run_until
 
 __all__ = ["lqr"]
 
@@ -24,11 +34,11 @@ def _factor(value: float) -> str:
 
 
 def lqr(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = False, out: OutOpt = None,
-        debug: DebugOpt = False) -> None:
+        no_cache: NoCacheOpt = False, debug: DebugOpt = False) -> None:
     """LQR gain K = R^-1 B2^T P from the Riccati equation, closed-loop eigenvalues and per-input loop margins."""
     with guarded(debug):
         cfg = load(config, set_)
-        result = run_until(cfg, "lqr")["lqr"]
+        result = run_chain(cfg, "lqr", no_cache=no_cache, figures=out is not None)["lqr"]
         document = {"design": cfg.name, **result.to_json()}
 
         def text() -> str:

@@ -2,19 +2,29 @@
 
 from __future__ import annotations
 
-from inpipe_design.cli.common import ConfigArg, DebugOpt, JsonOpt, OutOpt, SetOpt, emit, guarded, load
+from inpipe_design.cli.common import (
+    ConfigArg,
+    DebugOpt,
+    JsonOpt,
+    NoCacheOpt,
+    OutOpt,
+    SetOpt,
+    emit,
+    guarded,
+    load,
+    run_chain,
+)
 from inpipe_design.cli.render import steps_text
-from inpipe_design.pipeline.design import run_until
 
 __all__ = ["motor"]
 
 
 def motor(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = False, out: OutOpt = None,
-          debug: DebugOpt = False) -> None:
+          no_cache: NoCacheOpt = False, debug: DebugOpt = False) -> None:
     """Torque, current, speed, voltage and power of each gear-motor at the extreme condition, with margins."""
     with guarded(debug):
         cfg = load(config, set_)
-        results = run_until(cfg, "motor")
+        results = run_chain(cfg, "motor", no_cache=no_cache, figures=out is not None)
         result = results["motor"]
         document = {"design": cfg.name, "drag_force_N": results["drag"].summary["drag_force_N"], **result.to_json()}
 

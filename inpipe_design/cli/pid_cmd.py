@@ -4,19 +4,29 @@ from __future__ import annotations
 
 import math
 
-from inpipe_design.cli.common import ConfigArg, DebugOpt, JsonOpt, OutOpt, SetOpt, emit, guarded, load
+from inpipe_design.cli.common import (
+    ConfigArg,
+    DebugOpt,
+    JsonOpt,
+    NoCacheOpt,
+    OutOpt,
+    SetOpt,
+    emit,
+    guarded,
+    load,
+    run_chain,
+)
 from inpipe_design.cli.render import steps_text
-from inpipe_design.pipeline.design import run_until
 
 __all__ = ["pid"]
 
 
 def pid(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = False, out: OutOpt = None,
-        debug: DebugOpt = False) -> None:
+        no_cache: NoCacheOpt = False, debug: DebugOpt = False) -> None:
     """Design the wheel-speed PID by pole placement, discretize it, report step metrics and loop margins."""
     with guarded(debug):
         cfg = load(config, set_)
-        result = run_until(cfg, "pid")["pid"]
+        result = run_chain(cfg, "pid", no_cache=no_cache, figures=out is not None)["pid"]
         document = {"design": cfg.name, **result.to_json()}
 
         def text() -> str:

@@ -7,11 +7,21 @@ from typing import Annotated
 
 import typer
 
-from inpipe_design.cli.common import ConfigArg, DebugOpt, JsonOpt, OutOpt, SetOpt, emit, guarded, load
+from inpipe_design.cli.common import (
+    ConfigArg,
+    DebugOpt,
+    JsonOpt,
+    NoCacheOpt,
+    OutOpt,
+    SetOpt,
+    emit,
+    guarded,
+    load,
+    run_chain,
+)
 from inpipe_design.config.schema_control import Scenario
 from inpipe_design.config.units import UnitParseError, parse_quantity
 from inpipe_design.errors import ConfigError
-from inpipe_design.pipeline.design import run_until
 from inpipe_design.pipeline.simulate import run_simulate
 
 __all__ = ["simulate", "adhoc_scenario"]
@@ -54,7 +64,8 @@ def adhoc_scenario(phi0: str | None, psi0: str | None, velocity: str | None, dur
 
 def simulate(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = False, out: OutOpt = None,
              debug: DebugOpt = False, open_loop: OpenLoopOpt = False, phi0: AngleOpt = None, psi0: AngleOpt = None,
-             velocity: SpeedOpt = None, duration: DurationOpt = "10 s", trace: TraceOpt = False) -> None:
+             velocity: SpeedOpt = None, duration: DurationOpt = "10 s", trace: TraceOpt = False,
+             no_cache: NoCacheOpt = False) -> None:
     """Simulate the nonlinear robot with sensors, observer and the discrete LQR-PID controller (Fig. 12).
 
     Each scenario's criteria become pass/fail margins (exit 1 when one fails).
@@ -62,11 +73,15 @@ def simulate(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = F
     with guarded(debug):
         cfg = load(config, set_)
         scenario = adhoc_scenario(phi0, psi0, velocity, duration)
-        done = run_until(cfg, "simulate", include_last=False)
-        result = run_simulate(cfg, done["drag"].payload, done["dynamics"].payload, done["lqr"].payload,
-                              done["pid"].payload, done["battery"].payload,
-                              scenarios=[scenario] if scenario else None, open_loop=open_loop,
-                              with_trace=trace)
+        figures = out is not None
+        if scenario is None and not open_loop and not trace:  # the design's own simulate step: shared cache
+            result = run_chain(cfg, "simulate", no_cache=no_cache, figures=figures)["simulate"]
+        else:  # a run of its own on the cached upstream steps
+            done = run_chain(cfg, "simulate", include_last=False, no_cache=no_cache, figures=figures)
+            result = run_simulate(cfg, done["drag"].payload, done["dynamics"].payload, done["lqr"].payload,
+                                  done["pid"].payload, done["battery"].payload,
+                                  scenarios=[scenario] if scenario else None, open_loop=open_loop,
+                                  with_trace=trace)
         document = {"design": cfg.name, **result.to_json()}
 
         def text() -> str:

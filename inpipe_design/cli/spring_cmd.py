@@ -2,19 +2,29 @@
 
 from __future__ import annotations
 
-from inpipe_design.cli.common import ConfigArg, DebugOpt, JsonOpt, OutOpt, SetOpt, emit, guarded, load
+from inpipe_design.cli.common import (
+    ConfigArg,
+    DebugOpt,
+    JsonOpt,
+    NoCacheOpt,
+    OutOpt,
+    SetOpt,
+    emit,
+    guarded,
+    load,
+    run_chain,
+)
 from inpipe_design.cli.render import steps_text
-from inpipe_design.pipeline.design import run_until
 
 __all__ = ["spring"]
 
 
 def spring(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = False, out: OutOpt = None,
-           debug: DebugOpt = False) -> None:
+           no_cache: NoCacheOpt = False, debug: DebugOpt = False) -> None:
     """Spring stiffness so the wheels roll without slip over the whole pipe-radius range (eqs 6-17)."""
     with guarded(debug):
         cfg = load(config, set_)
-        results = run_until(cfg, "spring")
+        results = run_chain(cfg, "spring", no_cache=no_cache, figures=out is not None)
         result = results["spring"]
         document = {"design": cfg.name, **result.to_json()}
 

@@ -30,7 +30,7 @@ from inpipe_design.pipeline.result import StepResult
 from inpipe_design.plots.output import figure_to_bytes
 from inpipe_design.verify.margins import Margin
 
-__all__ = ["StepRecord", "DesignRun", "Progress", "run_design"]
+__all__ = ["StepRecord", "DesignRun", "Progress", "run_design", "run_until_cached"]
 
 
 class Progress(Protocol):
@@ -211,3 +211,27 @@ def _keep_figures(fresh: StepResult, cached: StepResult) -> StepResult:
     """A re-run for the payload keeps the cached figure writers (same inputs, same figures)."""
     fresh.figures = cached.figures
     return fresh
+
+
+def run_until_cached(config: DesignConfig, last: str, *, include_last: bool = True, cache: StepCache | None = None,
+                     draw_figures: bool = False) -> dict[str, StepResult]:
+    """:func:`~inpipe_design.pipeline.design.run_until` through the step cache that ``inpipe design`` writes.
+
+    The standalone commands (``inpipe spring``, ``lqr``, ``simulate`` ...) run their steps this way, so a step
+    ``inpipe design`` computed is read back, not computed again, and a step they compute is stored for it.
+    ``cache=None`` is :func:`run_until` (no cache). ``draw_figures`` (a command with ``--out``): every step comes
+    with its figures, as PNG writers of the drawn (or cached) bytes; without it a computed step is stored without
+    figures (a later ``inpipe design`` computes it again to draw them).
+    Every returned result carries its payload: when one did not come back from the cache, the chain is computed.
+    """
+    if cache is None:
+        return registry.run_until(config, last, include_last=include_last)
+    names = [last] if include_last else list(registry.step_spec(last).needs)
+    run = run_design(config, cache=cache, draw_figures=draw_figures, steps=names)
+    if any(record.cache_hit and not record.payload_cached and not record.rerun_for_payload
+           for record in run.records.values()):
+        return registry.run_until(config, last, include_last=include_last)
+    if draw_figures:  # the figures are drawn once: write the bytes run_design drew or read
+        for name, result in run.results.items():
+            result.figures = {figure: _png_writer(data) for figure, data in run.figures_png.get(name, {}).items()}
+    return run.results
