@@ -60,6 +60,17 @@ def test_config_validate_loads_neither_numpy_nor_pint(tmp_path):
     assert [name for name in NOT_FOR_CONFIG if name in loaded] == []
 
 
+#: Command modules whose own import stays light, so that ``inpipe <command> --help`` is quick as well.
+LIGHT_COMMANDS = ("spring", "drag", "motor", "battery", "pid", "lqr", "derive", "simulate", "design", "check",
+                  "config")
+
+
+def test_command_modules_import_their_heavy_modules_when_they_run(tmp_path):
+    imports = "\n".join(f"import inpipe_design.cli.{name}_cmd" for name in LIGHT_COMMANDS)
+    loaded = _loaded_after(imports, tmp_path)
+    assert [name for name in (*HEAVY, "scipy", "pint") if name in loaded] == []
+
+
 def _first_paragraph(text: str) -> str:
     return " ".join(inspect.cleandoc(text).split("\n\n")[0].split())
 

@@ -14,7 +14,6 @@ from inpipe_design.cli.design_cmd import NoCacheOpt, QuietOpt, StepLines
 from inpipe_design.config import config_hash, default_config_path
 from inpipe_design.errors import EXIT_BAD_INPUT, EXIT_MARGIN_FAILED, EXIT_OK, InpipeError
 from inpipe_design.pipeline.cache import StepCache
-from inpipe_design.pipeline.run import run_design
 from inpipe_design.report.output import dumps_json
 from inpipe_design.verify.junit import SuiteResult, write_junit
 
@@ -37,6 +36,8 @@ JunitOpt = Annotated[
 def _evaluate(path: Path | None, overrides: list[str], cache: StepCache | None, quiet: bool
               ) -> tuple[SuiteResult, dict, int]:
     """One design file -> its suite, its JSON entry and its exit code (0, 1, 2 or 3)."""
+    from inpipe_design.pipeline.run import run_design  # the chain loads when it runs (cli/main.py)
+
     origin = str(path) if path is not None else str(default_config_path())
     started = time.perf_counter()
     try:

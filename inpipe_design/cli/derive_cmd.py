@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from typing import Annotated
 
-import numpy as np
 import typer
 
 from inpipe_design.cli.common import (
@@ -61,6 +60,8 @@ def _render(value, latex: bool) -> str:
 
 
 def _matrix_text(name: str, matrix) -> str:
+    import numpy as np
+
     rows = [f"  [{', '.join(f'{v:11.5g}' for v in row)}]" for row in np.asarray(matrix)]
     return f"{name} =\n" + "\n".join(rows)
 
@@ -75,6 +76,8 @@ def derive(config: ConfigArg = None, set_: SetOpt = None, latex: LatexOpt = Fals
         document = {"design": cfg.name, **result.to_json()}
 
         def text() -> str:
+            import numpy as np
+
             from inpipe_design.dynamics.model import load_model
 
             model = load_model()

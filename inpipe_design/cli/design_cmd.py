@@ -14,6 +14,7 @@ from inpipe_design.cli.common import (
     ConfigArg,
     DebugOpt,
     JsonOpt,
+    NoCacheOpt,
     SetOpt,
     design_file_line,
     err,
@@ -22,17 +23,10 @@ from inpipe_design.cli.common import (
     margins_table,
 )
 from inpipe_design.errors import EXIT_MARGIN_FAILED, EXIT_OK
-from inpipe_design.pipeline.cache import StepCache
-from inpipe_design.pipeline.run import run_design
-from inpipe_design.report.folder import REPORT_PDF, default_report_dir, design_document, write_report_folder
-from inpipe_design.report.output import dumps_json
-from inpipe_design.sim import progress as sim_progress
 
 __all__ = ["design", "StepLines", "SimulationBar", "simulation_progress", "QuietOpt", "NoCacheOpt"]
 
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress lines, only the verdict.")]
-NoCacheOpt = Annotated[bool, typer.Option("--no-cache", help="Recompute every step; do not read or write the "
-                                                            "step cache (INPIPE_CACHE_DIR).")]
 DesignOutOpt = Annotated[
     Path | None,
     typer.Option("--out", help="Report folder (replaced as a whole). Default: reports/<design name>/; with --set, "
@@ -106,6 +100,13 @@ def design(config: ConfigArg = None, set_: SetOpt = None, out: DesignOutOpt = No
     leaves the baseline folder reports/<name>/ as it is.
     """
     with guarded(debug):
+        # The chain, the report and their scipy / sympy / matplotlib load here, not at start-up (cli/main.py).
+        from inpipe_design.pipeline.cache import StepCache
+        from inpipe_design.pipeline.run import run_design
+        from inpipe_design.report.folder import REPORT_PDF, default_report_dir, design_document, write_report_folder
+        from inpipe_design.report.output import dumps_json
+        from inpipe_design.sim import progress as sim_progress
+
         cfg = load(config, set_)
         overrides = list(set_ or [])
         folder = out if out is not None else default_report_dir(cfg, overrides)

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from inpipe_design.cli.common import (
     ConfigArg,
     DebugOpt,
@@ -24,6 +22,8 @@ __all__ = ["lqr"]
 
 
 def _matrix_text(name: str, matrix) -> str:
+    import numpy as np
+
     rows = np.atleast_2d(np.asarray(matrix, float))
     body = "\n".join("    [" + "  ".join(f"{v:11.5g}" for v in row) + "]" for row in rows)
     return f"{name} =\n{body}"

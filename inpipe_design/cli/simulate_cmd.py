@@ -22,7 +22,6 @@ from inpipe_design.cli.common import (
 from inpipe_design.config.schema_control import Scenario
 from inpipe_design.config.units import UnitParseError, parse_quantity
 from inpipe_design.errors import ConfigError
-from inpipe_design.pipeline.simulate import run_simulate
 
 __all__ = ["simulate", "adhoc_scenario"]
 
@@ -77,6 +76,8 @@ def simulate(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = F
         if scenario is None and not open_loop and not trace:  # the design's own simulate step: shared cache
             result = run_chain(cfg, "simulate", no_cache=no_cache, figures=figures)["simulate"]
         else:  # a run of its own on the cached upstream steps
+            from inpipe_design.pipeline.simulate import run_simulate
+
             done = run_chain(cfg, "simulate", include_last=False, no_cache=no_cache, figures=figures)
             result = run_simulate(cfg, done["drag"].payload, done["dynamics"].payload, done["lqr"].payload,
                                   done["pid"].payload, done["battery"].payload,
