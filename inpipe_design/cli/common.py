@@ -8,15 +8,16 @@ import traceback
 from collections.abc import Callable, Iterable
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
 from inpipe_design.config import DesignConfig, default_config_path, load_config
 from inpipe_design.errors import EXIT_BAD_INPUT, EXIT_MARGIN_FAILED, EXIT_OK, ConfigError, InpipeError
-from inpipe_design.pipeline.result import StepResult
-from inpipe_design.report.output import dumps_json, write_step_files
-from inpipe_design.verify.margins import Margin
+
+if TYPE_CHECKING:  # the results, the margins and their writers load with the command that makes them
+    from inpipe_design.pipeline.result import StepResult
+    from inpipe_design.verify.margins import Margin
 
 __all__ = [
     "ConfigArg",
@@ -152,6 +153,8 @@ def emit(results: list[StepResult], *, document: dict[str, Any], as_json: bool, 
 
     The text output starts with the design file ``config`` was read from (not the JSON: it has ``origin``).
     """
+    from inpipe_design.report.output import dumps_json, write_step_files
+
     margins = [m for r in results for m in r.margins]
     if out is not None:
         try:

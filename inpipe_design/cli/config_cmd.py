@@ -21,9 +21,7 @@ from inpipe_design.cli.common import (
 )
 from inpipe_design.config import DesignConfig, config_hash, config_to_si_dict, default_config_path, load_config
 from inpipe_design.config.loader import UNITS_KEY
-from inpipe_design.config.resolved import resolved_si_yaml
 from inpipe_design.errors import ConfigError
-from inpipe_design.report.output import dumps_json
 from inpipe_design.version import __version__
 
 app = typer.Typer(help="Show, validate, describe and copy design files.", no_args_is_help=True)
@@ -37,6 +35,9 @@ def show(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = False
     comment. `inpipe config show > mine.yaml` gives a design file that loads to the same config hash.
     """
     with guarded(debug):
+        from inpipe_design.config.resolved import resolved_si_yaml  # not needed by `config validate` (cli/main.py)
+        from inpipe_design.report.output import dumps_json
+
         cfg = load(config, set_)
         data = config_to_si_dict(cfg)
         if as_json:
