@@ -95,6 +95,43 @@ def cold(work: Path, index: int) -> dict:
     return {"derive": (derive_wall, derive_cpu), "design": (design_wall, design_cpu), "steps": steps}
 
 
+# The design command's work in a fresh process with an empty cache, timed per step and for the report folder in
+# CPU seconds (and wall): what each part costs whatever else the machine is running.
+_BREAKDOWN = """
+import json, sys, time
+from pathlib import Path
+cpu0, wall0 = time.process_time(), time.perf_counter()
+from inpipe_design.config import load_config
+from inpipe_design.pipeline.cache import StepCache
+from inpipe_design.pipeline.run import run_design
+from inpipe_design.report.folder import write_report_folder
+parts = {"start-up (imports, design file)": None}
+config = load_config()
+parts["start-up (imports, design file)"] = (time.process_time() - cpu0, time.perf_counter() - wall0)
+
+class Clock:
+    def start(self, name, index, total):
+        self.cpu, self.wall = time.process_time(), time.perf_counter()
+    def finish(self, name, index, total, *, cached, seconds):
+        parts[name] = (time.process_time() - self.cpu, time.perf_counter() - self.wall)
+
+run = run_design(config, cache=StepCache(), progress=Clock())
+cpu, wall = time.process_time(), time.perf_counter()
+write_report_folder(run, Path(sys.argv[1]))
+parts["report folder (PDF, PNG, CSV)"] = (time.process_time() - cpu, time.perf_counter() - wall)
+print(json.dumps(parts))
+"""
+
+
+def breakdown(work: Path, index: int) -> dict[str, tuple[float, float]]:
+    """CPU and wall seconds of each part of a cold design, in a fresh process."""
+    import json
+
+    _, _, done = _run([sys.executable, "-c", _BREAKDOWN, str(work / f"breakdown-report-{index}")],
+                      _env(work / f"breakdown-cache-{index}"), work)
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rounds", type=int, default=7, help="alternating runs of each start-up command")
@@ -127,6 +164,12 @@ def main() -> None:
             print(f"    {name:<12} {how:<8} {seconds:7.2f} s  {seconds / design_wall:6.1%}")
         rest = design_wall - sum(seconds for _, seconds in run["steps"].values())
         print(f"    {'start-up and report folder (PDF, PNG, CSV)':<42} {rest:7.2f} s  {rest / design_wall:6.1%}")
+        parts = breakdown(work, 0)
+        total_cpu = sum(cpu for cpu, _ in parts.values())
+        print(f"  the same work in one process, CPU / wall (CPU total {total_cpu:.2f} s, "
+              f"{total_cpu / derive_cpu:.2f}x the cold derive's CPU):")
+        for name, (cpu, wall) in parts.items():
+            print(f"    {name:<34} {cpu:7.2f} s / {wall:7.2f} s  {cpu / total_cpu:6.1%} of the CPU")
 
 
 if __name__ == "__main__":

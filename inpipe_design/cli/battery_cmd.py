@@ -25,7 +25,7 @@ def battery(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = Fa
     with guarded(debug):
         cfg = load(config, set_)
         # The motor point against the selected pack's supply comes after it.
-        results = run_chain(cfg, "motor", no_cache=no_cache, figures=out is not None)
+        results = run_chain(cfg, "motor", no_cache=no_cache, figures=("battery", "motor") if out else ())
         drag, result, motor = results["drag"], results["battery"], results["motor"]
         document = {"design": cfg.name, **result.to_json()}
         document["margins"] = [m.to_dict() for r in (result, motor) for m in r.margins]

@@ -102,16 +102,16 @@ def load(config_path: Path | None, overrides: list[str] | None) -> DesignConfig:
 
 
 def run_chain(config: DesignConfig, last: str, *, include_last: bool = True, no_cache: bool = False,
-              figures: bool = False) -> dict[str, StepResult]:
+              figures: Iterable[str] = ()) -> dict[str, StepResult]:
     """The chain up to step ``last`` through the step cache ``inpipe design`` shares (none with ``--no-cache``).
 
-    ``figures``: the command writes its figures (``--out``), so every step comes with them.
+    ``figures``: the steps whose figures the command writes (``--out``); they come with them.
     """
     from inpipe_design.pipeline.cache import StepCache
     from inpipe_design.pipeline.run import run_until_cached
 
     return run_until_cached(config, last, include_last=include_last, cache=None if no_cache else StepCache(),
-                            draw_figures=figures)
+                            figures=figures)
 
 
 def is_bundled(origin: str | Path) -> bool:

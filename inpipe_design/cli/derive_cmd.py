@@ -71,7 +71,7 @@ def derive(config: ConfigArg = None, set_: SetOpt = None, latex: LatexOpt = Fals
     """Derive the robot's Lagrangian model and the auxiliary matrices A2, B2 of the stabilizer (eqs 1-3, 19-20)."""
     with guarded(debug):
         cfg = load(config, set_)
-        results = run_chain(cfg, "dynamics", no_cache=no_cache, figures=out is not None)
+        results = run_chain(cfg, "dynamics", no_cache=no_cache, figures=("dynamics",) if out else ())
         result = results["dynamics"]
         document = {"design": cfg.name, **result.to_json()}
 

@@ -24,7 +24,7 @@ def drag(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = False
     """Drag on the robot against the flow (or flow.drag_force from CFD) and the traction each wheel must give."""
     with guarded(debug):
         cfg = load(config, set_)
-        done = run_chain(cfg, "spring", no_cache=no_cache, figures=out is not None)
+        done = run_chain(cfg, "spring", no_cache=no_cache, figures=("drag",) if out else ())
         result, spring = done["drag"], done["spring"].summary
         # The traction couples with the spring's real press (docs/spring.md): show the spring step's answer too.
         coupled = {key: spring[key] for key in ("rolling_resistance_N", "wheel_normal_force_N", "coupling_iterations",

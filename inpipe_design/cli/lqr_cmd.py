@@ -38,7 +38,7 @@ def lqr(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = False,
     """LQR gain K = R^-1 B2^T P from the Riccati equation, closed-loop eigenvalues and per-input loop margins."""
     with guarded(debug):
         cfg = load(config, set_)
-        result = run_chain(cfg, "lqr", no_cache=no_cache, figures=out is not None)["lqr"]
+        result = run_chain(cfg, "lqr", no_cache=no_cache, figures=("lqr",) if out else ())["lqr"]
         document = {"design": cfg.name, **result.to_json()}
 
         def text() -> str:

@@ -26,7 +26,7 @@ def pid(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = False,
     """Design the wheel-speed PID by pole placement, discretize it, report step metrics and loop margins."""
     with guarded(debug):
         cfg = load(config, set_)
-        result = run_chain(cfg, "pid", no_cache=no_cache, figures=out is not None)["pid"]
+        result = run_chain(cfg, "pid", no_cache=no_cache, figures=("pid",) if out else ())["pid"]
         document = {"design": cfg.name, **result.to_json()}
 
         def text() -> str:

@@ -72,13 +72,12 @@ def simulate(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = F
     with guarded(debug):
         cfg = load(config, set_)
         scenario = adhoc_scenario(phi0, psi0, velocity, duration)
-        figures = out is not None
         if scenario is None and not open_loop and not trace:  # the design's own simulate step: shared cache
-            result = run_chain(cfg, "simulate", no_cache=no_cache, figures=figures)["simulate"]
+            result = run_chain(cfg, "simulate", no_cache=no_cache, figures=("simulate",) if out else ())["simulate"]
         else:  # a run of its own on the cached upstream steps
             from inpipe_design.pipeline.simulate import run_simulate
 
-            done = run_chain(cfg, "simulate", include_last=False, no_cache=no_cache, figures=figures)
+            done = run_chain(cfg, "simulate", include_last=False, no_cache=no_cache)
             result = run_simulate(cfg, done["drag"].payload, done["dynamics"].payload, done["lqr"].payload,
                                   done["pid"].payload, done["battery"].payload,
                                   scenarios=[scenario] if scenario else None, open_loop=open_loop,

@@ -24,7 +24,7 @@ def spring(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = Fal
     """Spring stiffness so the wheels roll without slip over the whole pipe-radius range (eqs 6-17)."""
     with guarded(debug):
         cfg = load(config, set_)
-        results = run_chain(cfg, "spring", no_cache=no_cache, figures=out is not None)
+        results = run_chain(cfg, "spring", no_cache=no_cache, figures=("spring",) if out else ())
         result = results["spring"]
         document = {"design": cfg.name, **result.to_json()}
 

@@ -147,13 +147,13 @@ def _from_entry(entry: CachedStep) -> tuple[StepResult, bool]:
 
 
 def run_design(config: DesignConfig, *, overrides: list[str] | None = None, cache: StepCache | None = None,
-               draw_figures: bool = True, progress: Progress | None = None,
+               draw_figures: bool | Iterable[str] = True, progress: Progress | None = None,
                steps: Iterable[str] | None = None) -> DesignRun:
     """Run every registered step in chain order; ``cache=None`` runs everything afresh.
 
     ``steps`` limits the run to those steps and what they need. ``draw_figures=False`` (the CI gate)
     skips rendering; a cache entry stored that way has no figures and is not used by a later run that
-    needs them.
+    needs them. ``draw_figures`` may also name the steps whose figures are wanted (the others run as with False).
     """
     wanted = set(registry.steps_with_needs(steps)) if steps is not None else None
     specs = [spec for spec in registry.STEPS if wanted is None or spec.name in wanted]
@@ -174,14 +174,17 @@ def run_design(config: DesignConfig, *, overrides: list[str] | None = None, cach
                 records[need].rerun_for_payload = True
         return registry.run_step(spec, config, done)
 
+    drawn = ({spec.name for spec in specs} if draw_figures is True else set() if draw_figures is False
+             else set(draw_figures))
     total = len(specs)
     for index, spec in enumerate(specs):
         record = records[spec.name]
+        draw = spec.name in drawn
         if progress is not None:
             progress.start(spec.name, index, total)
         started = time.perf_counter()
         entry = cache.get(spec.name, record.cache_key) if cache is not None else None
-        if entry is not None and draw_figures and entry.figures_png is None:
+        if entry is not None and draw and entry.figures_png is None:
             entry = None
         if entry is not None:
             result, payload_ok = _from_entry(entry)
@@ -192,12 +195,12 @@ def run_design(config: DesignConfig, *, overrides: list[str] | None = None, cach
             vectors[spec.name] = dict(getattr(entry, "figures_vector", None) or {})
         else:
             result = compute(spec)
-            figures[spec.name], vectors[spec.name] = _draw_figures(result) if draw_figures else ({}, {})
+            figures[spec.name], vectors[spec.name] = _draw_figures(result) if draw else ({}, {})
             if cache is not None:
                 blob = pickle_payload(result.payload)
                 record.payload_cached = blob is not None
                 cache.put(CachedStep(spec.name, result.summary, result.margins, result.steps, result.tables,
-                                     figures[spec.name] if draw_figures else None, blob,
+                                     figures[spec.name] if draw else None, blob,
                                      figures_vector=vectors[spec.name]), record.cache_key)
         done[spec.name] = result
         record.seconds = time.perf_counter() - started
@@ -214,24 +217,25 @@ def _keep_figures(fresh: StepResult, cached: StepResult) -> StepResult:
 
 
 def run_until_cached(config: DesignConfig, last: str, *, include_last: bool = True, cache: StepCache | None = None,
-                     draw_figures: bool = False) -> dict[str, StepResult]:
+                     figures: Iterable[str] = ()) -> dict[str, StepResult]:
     """:func:`~inpipe_design.pipeline.design.run_until` through the step cache that ``inpipe design`` writes.
 
     The standalone commands (``inpipe spring``, ``lqr``, ``simulate`` ...) run their steps this way, so a step
     ``inpipe design`` computed is read back, not computed again, and a step they compute is stored for it.
-    ``cache=None`` is :func:`run_until` (no cache). ``draw_figures`` (a command with ``--out``): every step comes
-    with its figures, as PNG writers of the drawn (or cached) bytes; without it a computed step is stored without
-    figures (a later ``inpipe design`` computes it again to draw them).
+    ``cache=None`` is :func:`run_until` (no cache). ``figures`` names the steps whose figures the caller writes
+    (a command with ``--out``): they come with them, as PNG writers of the drawn (or cached) bytes. The other
+    steps draw none, and a step computed without its figures is stored without them (a later ``inpipe design``
+    computes it again to draw them).
     Every returned result carries its payload: when one did not come back from the cache, the chain is computed.
     """
     if cache is None:
         return registry.run_until(config, last, include_last=include_last)
     names = [last] if include_last else list(registry.step_spec(last).needs)
-    run = run_design(config, cache=cache, draw_figures=draw_figures, steps=names)
+    figures = set(figures)
+    run = run_design(config, cache=cache, draw_figures=figures, steps=names)
     if any(record.cache_hit and not record.payload_cached and not record.rerun_for_payload
            for record in run.records.values()):
         return registry.run_until(config, last, include_last=include_last)
-    if draw_figures:  # the figures are drawn once: write the bytes run_design drew or read
-        for name, result in run.results.items():
-            result.figures = {figure: _png_writer(data) for figure, data in run.figures_png.get(name, {}).items()}
+    for name in figures & set(run.results):  # drawn once: the writers write the bytes run_design drew or read
+        run.results[name].figures = {figure: _png_writer(data) for figure, data in run.figures_png[name].items()}
     return run.results
