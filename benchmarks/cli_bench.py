@@ -63,14 +63,37 @@ def _run(argv: list[str], env: dict[str, str], cwd: Path) -> tuple[float, float,
     return wall, cpu, done
 
 
+# A Typer app whose `config validate` has the options of inpipe's and does nothing: what Typer itself costs to
+# parse them (Typer >= 0.25 coerces every non-flag option through a pydantic TypeAdapter). Information only.
+_TYPER_FLOOR = """
+from pathlib import Path
+from typing import Annotated
+import typer
+app, group = typer.Typer(add_completion=False), typer.Typer()
+@app.callback()
+def root(version: Annotated[bool, typer.Option("--version")] = False) -> None:
+    "root"
+@group.command("validate")
+def validate(config: Annotated[Path | None, typer.Argument()] = None,
+             set_: Annotated[list[str] | None, typer.Option("--set")] = None,
+             debug: Annotated[bool, typer.Option("--debug")] = False) -> None:
+    "validate"
+app.add_typer(group, name="config")
+app()
+"""
+
+
 def startup(rounds: int, work: Path) -> dict[str, tuple[float, float]]:
     """Best wall and CPU time of each start-up command over ``rounds`` alternating runs."""
     cache = work / "startup-cache"
     env = _env(cache)
+    floor = work / "typer_floor.py"
+    floor.write_text(_TYPER_FLOOR, encoding="utf-8")
     commands = {
         'python -c "import typer"': [sys.executable, "-c", "import typer"],
         "inpipe --help": [*_inpipe(), "--help"],
         "inpipe config validate": [*_inpipe(), "config", "validate"],
+        "(a no-op Typer config validate)": [sys.executable, str(floor), "config", "validate"],
     }
     _run(commands["inpipe config validate"], env, work)  # builds the units cache, as any first run does
     best = {name: (float("inf"), float("inf")) for name in commands}
@@ -146,9 +169,10 @@ def main() -> None:
         base_wall, base_cpu = best['python -c "import typer"']
         print(f"start-up, best of {args.rounds} (wall / CPU):")
         for name, (wall, cpu) in best.items():
+            target = "; target <= 3" if name.startswith("inpipe") else ""
             ratio = "" if name.startswith("python") else \
-                f"   ratio {wall / base_wall:5.2f} (CPU {cpu / base_cpu:5.2f}; target <= 3)"
-            print(f"  {name:<28} {wall:7.3f} s / {cpu:7.3f} s{ratio}")
+                f"   ratio {wall / base_wall:5.2f} (CPU {cpu / base_cpu:5.2f}{target})"
+            print(f"  {name:<32} {wall:7.3f} s / {cpu:7.3f} s{ratio}")
         if args.skip_cold:
             return
         runs = [cold(work, i) for i in range(args.cold_repeat)]
