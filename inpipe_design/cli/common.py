@@ -8,15 +8,16 @@ import traceback
 from collections.abc import Callable, Iterable
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
 from inpipe_design.config import DesignConfig, default_config_path, load_config
 from inpipe_design.errors import EXIT_BAD_INPUT, EXIT_MARGIN_FAILED, EXIT_OK, ConfigError, InpipeError
-from inpipe_design.pipeline.result import StepResult
-from inpipe_design.report.output import dumps_json, write_step_files
-from inpipe_design.verify.margins import Margin
+
+if TYPE_CHECKING:  # the results, the margins and their writers load with the command that makes them
+    from inpipe_design.pipeline.result import StepResult
+    from inpipe_design.verify.margins import Margin
 
 __all__ = [
     "ConfigArg",
@@ -24,6 +25,8 @@ __all__ = [
     "JsonOpt",
     "OutOpt",
     "DebugOpt",
+    "NoCacheOpt",
+    "run_chain",
     "guarded",
     "load",
     "emit",
@@ -54,6 +57,8 @@ OutOpt = Annotated[
                  metavar="DIR"),
 ]
 DebugOpt = Annotated[bool, typer.Option("--debug", help="Show the Python traceback of an error.")]
+NoCacheOpt = Annotated[bool, typer.Option("--no-cache", help="Recompute every step; do not read or write the "
+                                                            "step cache (INPIPE_CACHE_DIR).")]
 
 
 def err(message: str) -> None:
@@ -96,6 +101,19 @@ def load(config_path: Path | None, overrides: list[str] | None) -> DesignConfig:
     return load_config(config_path, overrides or [])
 
 
+def run_chain(config: DesignConfig, last: str, *, include_last: bool = True, no_cache: bool = False,
+              figures: Iterable[str] = ()) -> dict[str, StepResult]:
+    """The chain up to step ``last`` through the step cache ``inpipe design`` shares (none with ``--no-cache``).
+
+    ``figures``: the steps whose figures the command writes (``--out``); they come with them.
+    """
+    from inpipe_design.pipeline.cache import StepCache
+    from inpipe_design.pipeline.run import run_until_cached
+
+    return run_until_cached(config, last, include_last=include_last, cache=None if no_cache else StepCache(),
+                            figures=figures)
+
+
 def is_bundled(origin: str | Path) -> bool:
     """Whether ``origin`` is the design file bundled with the toolkit (the default design)."""
     try:
@@ -135,6 +153,8 @@ def emit(results: list[StepResult], *, document: dict[str, Any], as_json: bool, 
 
     The text output starts with the design file ``config`` was read from (not the JSON: it has ``origin``).
     """
+    from inpipe_design.report.output import dumps_json, write_step_files
+
     margins = [m for r in results for m in r.margins]
     if out is not None:
         try:
