@@ -146,6 +146,40 @@ scenarios:
      source: "exp-3 at the end of discharge (issue 11)"}
   - {name: exp-4-eod, supply: end_of_discharge, drag: none, phi0: "-9 deg", psi0: "-6 deg", velocity: "0.35 m/s", duration: "10 s",
      source: "exp-4 at the end of discharge (issue 11)"}
+  # --- Disturbances, observer error, pipe-size corners, step tilt reference (issue 12, docs/control.md) ---
+  # 6 s runs: the start-up transient (2 s) is over when the disturbance starts at 3 s. Judged by the same criteria;
+  # the body-rate envelope leaves out the transient_time after the disturbance starts as it does after the start,
+  # and tilt_tracking_error measures the true tilt against the controller's reference (docs/control.md).
+  - {name: psi-kick, drag: none, phi0: "0 deg", psi0: "0 deg", velocity: "0.2 m/s", duration: "6 s",
+     disturbance: {kind: torque_step, axis: psi, magnitude: "0.3 N*m", start: "3 s", duration: "0.2 s"},
+     source: "issue 12 example step; 0.3 N*m is the paper's 18 N CFD drag (Fig. 7) acting 17 mm off the pipe axis, e.g. a flow asymmetry around one arm module (20 mm wide)"}
+  - {name: psi-kick-eod, supply: end_of_discharge, drag: none, phi0: "0 deg", psi0: "0 deg", velocity: "0.2 m/s", duration: "6 s",
+     disturbance: {kind: torque_step, axis: psi, magnitude: "0.3 N*m", start: "3 s", duration: "0.2 s"},
+     source: "psi-kick at the end of discharge (issue 12: the end-of-discharge supply under a disturbance)"}
+  - {name: flow-step, phi0: "0 deg", psi0: "0 deg", velocity: "0.35 m/s", duration: "6 s",
+     disturbance: {kind: flow_step, speed: "1.0 m/s", start: "3 s"},
+     source: "issue 12: the design flow 0.7 m/s (paper section III, Fig. 7) steps to 1.0 m/s; robot at the paper's fastest tracked 0.35 m/s (section V)"}
+  - {name: joint-bump, phi0: "0 deg", psi0: "0 deg", velocity: "0.12 m/s", duration: "6 s",
+     disturbance: {kind: joint_bump, height: "3 mm", wheel: 1, start: "3 s"},
+     source: "issue 12: a 3 mm pipe-joint lip under the top wheel (the paper's worst-case wheel, section III.A); at the paper's slowest simulated 0.12 m/s (Fig. 13a) the lip acts longest (0.2 s) and tilts the body most (0.35 m/s: 0.7 deg)"}
+  - {name: turbulence, gate: false, phi0: "0 deg", psi0: "0 deg", velocity: "0.35 m/s", duration: "6 s",
+     disturbance: {kind: turbulence, rms: "0.05 N*m", bandwidth: "5 Hz", seed: 1},
+     source: "issue 12 example values: 0.05 N*m RMS per axis, about twice the estimate 2 I F_d r / sqrt(3) with turbulence intensity I = 0.16 Re^-1/8 = 3.4 % at Re = 2.3e5 (0.7 m/s, 14 in), the 18 N drag on the arms at r ~ 0.1 m; 5 Hz above the large eddies' U/D ~ 2-3 Hz. NOT GATED: the tilt stays within 1.2 deg, but the body-rate envelope is 6.1 deg/s > 4 deg/s (the paper's envelope is of runs without turbulence); with 0.025 N*m it is still 4.7 deg/s"}
+  - {name: estimate-error, drag: none, phi0: "0 deg", psi0: "0 deg", velocity: "0.2 m/s", duration: "6 s",
+     estimate_error: {phi: "5 deg", psi: "0 deg"},
+     source: "issue 12: a 5 deg initial error of the pitch estimate (gravity shows it: the Mahony filter removes it with k_P = 2 rad/s)"}
+  - {name: psi-kick-yaw-error, gate: false, drag: none, phi0: "0 deg", psi0: "0 deg", velocity: "0.2 m/s", duration: "6 s",
+     disturbance: {kind: torque_step, axis: psi, magnitude: "0.3 N*m", start: "3 s", duration: "0.2 s"},
+     estimate_error: {phi: "0 deg", psi: "5 deg"},
+     source: "the issue 12 example as given: a 5 deg initial error of the yaw estimate. NOT GATED: yaw about the body z axis is not observable from gravity near phi = 0 (docs/control.md, Observer), the filter keeps the error and the stabilizer holds the true yaw at -5 deg, outside the +/-2 deg band; it needs a yaw reference the robot does not have"}
+  - {name: radius-min, gate: false, phi0: "0 deg", psi0: "0 deg", velocity: "0.35 m/s", duration: "6 s", pipe_radius: "4.5 in",
+     source: "paper section III.A: smallest pipe radius 4.5 in. NOT GATED: the LQR gain designed at 7 in does not stabilize the 4.5 in pipe (open-loop growth 44.5 1/s vs 26.4 1/s at 7 in; the sampled loop's spectral radius is 1.04, stable only above about 5.3 in): the robot falls at 0.9 s; it needs gains scheduled on the pipe radius"}
+  - {name: radius-max, phi0: "0 deg", psi0: "0 deg", velocity: "0.35 m/s", duration: "6 s", pipe_radius: "11 in",
+     source: "paper section III.A: largest pipe radius 11 in (open-loop stable there, docs/model.md section 5), with the design flow"}
+  - {name: exp-1-step, reference: step, drag: none, phi0: "-4 deg", psi0: "-3 deg", velocity: "0.1 m/s", duration: "6 s",
+     source: "exp-1 with a step tilt reference (no ramp): the stabilizer itself (issue 12)"}
+  - {name: exp-4-step, reference: step, gate: false, drag: none, phi0: "-9 deg", psi0: "-6 deg", velocity: "0.35 m/s", duration: "6 s",
+     source: "exp-4 with a step tilt reference. NOT GATED: the plain LQR kick from (-9, -6) deg rights the body within 0.13 s, but the wheels would need 2.5 times the friction mu_s N (slip ratio 2.5); the tilt trajectory of exp-4 avoids it"}
 
 criteria:
   attitude_band: {value: "2 deg", source: "paper section V.A.2: phi, psi fluctuate around zero within +/-2 deg"}
@@ -156,6 +190,7 @@ criteria:
   velocity_band: {value: "0.1", source: "assumed: within 10 % of the desired velocity counts as reached"}
   max_velocity_error: {value: "0.05", source: "assumed: 5 % steady error at the end of a run"}
   max_slip_ratio: {value: "1", source: "paper section III.A: pure rolling, traction <= mu_s N at each wheel"}
+  max_tilt_tracking_error: {value: "2 deg", source: "paper section V.A.2: after the transient phi, psi stay within +/-2 deg of the desired stabilizing states (zero)"}
 
 battery:
   target_duration: {value: "3 h", source: "paper section III.B: 3 hours operation duration"}

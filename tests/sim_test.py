@@ -253,7 +253,8 @@ def paper_runs(paper_loop):
     from inpipe_design.pipeline.simulate import simulate_scenarios
 
     config, done, setup = paper_loop
-    return simulate_scenarios(config, setup, list(config.scenarios))
+    return simulate_scenarios(config, setup, list(config.scenarios), dynamics=done["dynamics"].payload,
+                              drag=done["drag"].payload)
 
 
 def test_paper_scenarios_run_at_both_supplies(paper_loop, paper_runs):
@@ -269,9 +270,13 @@ def test_paper_scenarios_run_at_both_supplies(paper_loop, paper_runs):
                                                                         r.scenario.velocity, r.scenario.drag)
     assert {"exp-1-eod", "exp-3-eod", "exp-4-eod"} <= set(names)
     assert any(n.startswith("sim-") and n.endswith("-eod") for n in names)
-    # exp-2 is the one documented discrepancy: the model predicts the robot falls (see the next test).
-    assert [r.scenario.name for r in results if not r.scenario.gate] == ["exp-2"]
-    assert not names["exp-2"].passed
+    # exp-2 is the one documented discrepancy of the paper's runs: the model predicts the robot falls (see the next
+    # test). The issue-12 scenarios left ungated state why in their source (docs/control.md) and do fail.
+    ungated = [r.scenario.name for r in results if not r.scenario.gate]
+    assert ungated == ["exp-2", "turbulence", "psi-kick-yaw-error", "radius-min", "exp-4-step"]
+    for name in ungated:
+        assert not names[name].passed, name
+        assert name == "exp-2" or "NOT GATED" in names[name].scenario.source
     assert integrator["rtol"] == config.simulation.rtol
     assert integrator["method"] == "RK45" and integrator["method_requested"] == "auto"
 
@@ -300,7 +305,9 @@ def test_lateral_friction_holds_the_tilt_of_the_paper_scenarios(friction_loop):
     assert pitch_by_motors < pitch_held / 2
     assert done["dynamics"].summary["friction_holding_moment_N_m"][0] == pytest.approx(pitch_held, rel=1e-12)
 
-    results, integrator = simulate_scenarios(config, setup, list(config.scenarios))
+    paper_runs = [s for s in config.scenarios if s.disturbance is None and s.estimate_error is None
+                  and s.pipe_radius is None and s.reference == "ramp"]  # the paper's own runs (not issue 12's)
+    results, integrator = simulate_scenarios(config, setup, paper_runs)
     assert integrator["method"] == "Radau" and integrator["stiff_mechanics"] and integrator["runs_lost"] == 0
     for r in results:
         failed = {m.name.split(".")[-1] for m in r.margins if not m.passed}

@@ -2,7 +2,8 @@
 
 Key paths are public contracts: ``control.sample_time``, ``control.computation_delay``, ``control.lqr.Q``,
 ``control.lqr.R``, ``control.lqr.min_decay_ratio``, ``control.pid.*``, ``sensors.imu.*``, ``sensors.encoder.*``,
-``scenarios`` (list of ``{name, phi0, psi0, velocity, duration, supply}``) and ``criteria.*``.
+``scenarios`` (list of ``{name, phi0, psi0, velocity, duration, supply, disturbance, estimate_error, pipe_radius,
+inclination, reference}``) and ``criteria.*``.
 
 LQR weights are plain numbers in SI units of the states (rad, rad/s) and inputs (N*m): a list is the
 diagonal, a nested list the full matrix. The schema checks them as the LQR step does (shape, finite entries,
@@ -22,6 +23,7 @@ from pydantic import BeforeValidator, Field, WithJsonSchema, model_validator
 from inpipe_design.config.fields import Qty, SafeName, Section, plain_number, shown_value
 
 __all__ = ["Lqr", "Pid", "Trajectory", "Control", "Imu", "Encoder", "Sensors", "Scenario", "Criteria",
+           "Disturbance", "EstimateError", "DISTURBANCE_KEYS",
            "Simulation", "MAX_WEIGHT", "MAX_WEIGHT_RATIO"]
 
 #: Largest magnitude of any LQR weight entry.
@@ -181,8 +183,83 @@ class Sensors(Section):
     encoder: Encoder
 
 
+#: The keys each disturbance kind takes (``start`` of ``turbulence`` is optional, default 0 s; its ``seed`` 0).
+DISTURBANCE_KEYS = {
+    "torque_step": ("axis", "magnitude", "start", "duration"),
+    "flow_step": ("speed", "start"),
+    "joint_bump": ("height", "wheel", "start"),
+    "turbulence": ("rms", "bandwidth", "seed", "start"),
+}
+_DISTURBANCE_OPTIONAL = {"turbulence": ("seed", "start")}
+
+
+class Disturbance(Section):
+    """A physical input to a simulated run (docs/model.md, "Disturbances of the simulated scenarios").
+
+    * ``torque_step``: a generalized torque ``magnitude`` on phi or psi (``axis``) from ``start`` for ``duration``;
+    * ``flow_step``: the flow speed of the drag law steps to ``speed`` at ``start`` (direction as ``flow``);
+    * ``joint_bump``: wheel ``wheel`` (1: top) rides over a pipe-joint lip of ``height`` at ``start``;
+    * ``turbulence``: a band-limited random tilt torque on phi and psi, RMS ``rms`` each, flat up to ``bandwidth``,
+      drawn from ``seed``.
+    """
+
+    kind: Literal["torque_step", "flow_step", "joint_bump", "turbulence"]
+    axis: Literal["phi", "psi"] | None = None
+    magnitude: Qty("torque", ge=-100, le=100, doc="generalized torque of the step (signed)") | None = None
+    start: Qty("time", ge=0, le=600, doc="time the disturbance starts") | None = None
+    duration: Qty("time", gt=0, le=600, doc="how long the torque step acts") | None = None
+    speed: Qty("speed", ge=0, le=10, doc="flow speed after the step") | None = None
+    height: Qty("length", gt=0, le=0.05, doc="height of the joint lip (radially inward)") | None = None
+    wheel: int | None = Field(default=None, ge=1, le=3, strict=True,
+                              description="the wheel that rides over the lip (1: the top wheel, 2, 3)")
+    rms: Qty("torque", ge=0, le=100, doc="RMS of the random tilt torque on each of phi and psi") | None = None
+    bandwidth: Qty("frequency", gt=0, le=10000, doc="upper edge of the flat torque spectrum") | None = None
+    seed: int | None = Field(default=None, ge=0, le=2**63 - 1, strict=True,
+                             description="seed of the random tilt torque")
+
+    @model_validator(mode="after")
+    def _keys_of_kind(self) -> Disturbance:
+        takes = DISTURBANCE_KEYS[self.kind]
+        given = {name for name in self.model_fields_set if name != "kind"}
+        extra = sorted(given - set(takes))
+        if extra:
+            raise ValueError(f"a {self.kind} disturbance takes {', '.join(takes)}; "
+                             f"'{extra[0]}' is not one of them")
+        missing = [name for name in takes if name not in given and name not in _DISTURBANCE_OPTIONAL.get(self.kind, ())]
+        if missing:
+            raise ValueError(f"a {self.kind} disturbance needs '{missing[0]}' (keys: {', '.join(takes)})")
+        return self
+
+    @property
+    def start_time(self) -> float:
+        """When it starts [s] (0 for a turbulence without ``start``)."""
+        return 0.0 if self.start is None else self.start
+
+    def to_dict(self) -> dict:
+        """JSON form, SI with unit suffixes."""
+        names = {"magnitude": "magnitude_N_m", "start": "start_s", "duration": "duration_s",
+                 "speed": "speed_m_per_s", "height": "height_m", "rms": "rms_N_m", "bandwidth": "bandwidth_Hz"}
+        out: dict = {"kind": self.kind}
+        for key in DISTURBANCE_KEYS[self.kind]:
+            value = getattr(self, key)
+            if key == "start":
+                value = self.start_time
+            if key == "seed" and value is None:
+                value = 0
+            out[names.get(key, key)] = value
+        return out
+
+
+class EstimateError(Section):
+    """Initial error of the attitude observer: the estimate starts at the true tilt plus these offsets."""
+
+    phi: Qty("angle", ge=-math.pi / 4, le=math.pi / 4, doc="initial error of the pitch estimate") = 0.0
+    psi: Qty("angle", ge=-math.pi / 4, le=math.pi / 4, doc="initial error of the yaw estimate") = 0.0
+
+
 class Scenario(Section):
-    """One simulated run: initial tilts, desired velocity and duration."""
+    """One simulated run: initial tilts, desired velocity and duration; optionally a disturbance, an initial
+    observer error, its own pipe radius and inclination (default the design's) and a step tilt reference."""
 
     name: SafeName
     phi0: Qty("angle", ge=-math.pi / 2, le=math.pi / 2, doc="initial pitch phi")
@@ -195,11 +272,34 @@ class Scenario(Section):
     supply: Literal["nominal", "end_of_discharge"] = Field(
         default="nominal", description="motor supply of the run: the selected pack's terminal voltage under load at "
         "its nominal voltage, or at its cut-off voltage (end of discharge); the voltage limit is V_s - V_0")
+    disturbance: Disturbance | None = None
+    estimate_error: EstimateError | None = None
+    pipe_radius: Qty("length", gt=0, le=5, doc="inner pipe radius of this run; default pipe.radius") | None = None
+    inclination: Qty("angle", ge=-math.pi / 2, le=math.pi / 2,
+                     doc="pipe inclination of this run; default pipe.inclination") | None = None
+    reference: Literal["ramp", "step"] = Field(
+        default="ramp", description="tilt reference: 'ramp' runs it smoothly from the first estimate to zero in "
+        "control.trajectory.tilt_time; 'step' is zero from the start (plain LQR: tests the stabilizer itself)")
     seed: int = Field(default=0, ge=0, le=2**63 - 1,
                       description="seed of the run's sensor noise, biases and drag fluctuation")
     gate: bool = Field(default=True, description="false: simulated and reported with its metrics, but its criteria "
                        "are not design margins (for a documented discrepancy between this model and the paper)")
     source: str = ""
+
+    @model_validator(mode="after")
+    def _disturbance_fits(self) -> Scenario:
+        d = self.disturbance
+        if d is None:
+            return self
+        if d.start_time >= self.duration:
+            raise ValueError(f"disturbance.start ({d.start_time:.6g} s) must be before the end of the run "
+                             f"(duration {self.duration:.6g} s)")
+        if d.kind == "flow_step" and self.drag != "flow":
+            raise ValueError("a flow_step disturbance needs drag: flow (the run is in a dry pipe: drag: none)")
+        if d.kind == "joint_bump" and not self.velocity > 0:
+            raise ValueError("a joint_bump disturbance needs velocity > 0 (the wheel passes the lip at the robot's "
+                             "desired velocity)")
+        return self
 
 
 class Criteria(Section):
@@ -214,6 +314,8 @@ class Criteria(Section):
     velocity_band: Qty("dimensionless", gt=0, le=1, doc="relative band of the velocity settling time") = 0.1
     max_velocity_error: Qty("dimensionless", ge=0, le=1, doc="relative steady velocity error at the end") = 0.05
     max_slip_ratio: Qty("dimensionless", gt=0, doc="largest traction / (mu_s N) of any wheel at any time") = 1.0
+    max_tilt_tracking_error: Qty("angle", gt=0, doc="largest |phi - phi_ref|, |psi - psi_ref| of the true state "
+                                 "after the start-up transient (transient_time)") = math.radians(2)
 
 
 class Simulation(Section):

@@ -248,7 +248,7 @@ class MahonyFilter:
         self.q[..., 0] = 1.0
         self.bias = np.zeros((*shape, 3))
 
-    def initialize(self, accel: np.ndarray, psi=0.0) -> None:
+    def initialize(self, accel: np.ndarray, psi=0.0, phi_offset=0.0) -> None:
         """Start from the attitude the accelerometer gives (phi from gravity, psi as given).
 
         Parameters
@@ -257,6 +257,8 @@ class MahonyFilter:
             Accelerometer reading (..., 3) in body axes [m/s^2].
         psi : float or array_like, optional
             Initial yaw [rad], which gravity does not show.
+        phi_offset : float or array_like, optional
+            Error added to the pitch from gravity [rad] (a scenario's initial estimate error).
         """
         up = np.asarray(accel, float)
         up = up / np.linalg.norm(up, axis=-1, keepdims=True)
@@ -264,6 +266,7 @@ class MahonyFilter:
         c2 = np.cos(psi)
         # In the inclined pipe up = R_Z(psi)^T R_Y(eps - phi) e_z: the level solution is phi - eps.
         phi = np.arctan2(-up[..., 0] / np.where(np.abs(c2) > 1e-9, c2, 1e-9), up[..., 2]) + self.inclination
+        phi = phi + np.asarray(phi_offset, float)
         self.q = _rotation_to_quaternion(rotation_pitch_yaw(phi, np.broadcast_to(psi, np.shape(phi))))
 
     def update(self, gyro: np.ndarray, accel: np.ndarray) -> None:

@@ -9,6 +9,7 @@ limit of its run is V_s - V_0). No number is typed twice.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -23,15 +24,23 @@ from inpipe_design.config.schema_control import Scenario
 from inpipe_design.control.lqr import LqrDesign
 from inpipe_design.control.observer import ImuModel
 from inpipe_design.control.pid import PidDesign
-from inpipe_design.errors import ConfigError
+from inpipe_design.errors import ConfigError, InfeasibleDesignError
 from inpipe_design.pipeline.drag import DragResult, drag_geometry
 from inpipe_design.pipeline.drive import DriveLimits, control_section, drive_limits, wheel_drive
 from inpipe_design.pipeline.dynamics import DynamicsResult
+from inpipe_design.pipeline.geometry import arm_geometry
 from inpipe_design.pipeline.motor import driver_summary, motor_driver
 from inpipe_design.pipeline.result import StepResult
 from inpipe_design.pipeline.supply import SUPPLIES, supply_label
 from inpipe_design.sim import progress as sim_progress
-from inpipe_design.sim.closed_loop import BatchTrace, RunBatch, SimSetup, reference_velocity, simulate_batch
+from inpipe_design.sim.closed_loop import (
+    BatchTrace,
+    RunBatch,
+    SimSetup,
+    reference_tilt,
+    reference_velocity,
+    simulate_batch,
+)
 from inpipe_design.sim.mechanics import mechanics_from_parameters
 from inpipe_design.sim.metrics import RunMetrics, run_metrics
 from inpipe_design.sim.plant import DragLaw, MotorElectrics
@@ -225,12 +234,60 @@ def scenario_batch(scenarios: list[Scenario], setup: SimSetup | None = None) -> 
     if len(durations) != 1:
         raise ValueError("a batch needs scenarios of one duration")
     limits = None if setup is None else [scenario_voltage_limit(setup, s) for s in scenarios]
+    errors = [(s.estimate_error.phi, s.estimate_error.psi) if s.estimate_error is not None else (0.0, 0.0)
+              for s in scenarios]
     return RunBatch.of([s.phi0 for s in scenarios], [s.psi0 for s in scenarios], [s.velocity for s in scenarios],
                        durations.pop(), [s.drag_fluctuation for s in scenarios], [s.seed for s in scenarios],
-                       [s.drag == "flow" for s in scenarios], voltage_limit=limits)
+                       [s.drag == "flow" for s in scenarios], voltage_limit=limits,
+                       disturbances=[s.disturbance for s in scenarios], estimate_error=errors)
 
 
-def _trace_of(trace: BatchTrace, b: int, v_ref: np.ndarray) -> dict:
+def _scenario_key(config: DesignConfig, scenario: Scenario) -> tuple:
+    """What must be shared by the runs of one batch: duration, pipe radius, inclination, tilt reference."""
+    radius = config.pipe.radius if scenario.pipe_radius is None else scenario.pipe_radius
+    inclination = config.pipe.inclination if scenario.inclination is None else scenario.inclination
+    return scenario.duration, radius, inclination, scenario.reference
+
+
+def scenario_setup(config: DesignConfig, setup: SimSetup, key: tuple, *, dynamics: DynamicsResult | None,
+                   drag: DragResult | None, where: str = "scenarios") -> SimSetup:
+    """The closed loop of a batch key (:func:`_scenario_key`): the design's setup, or one with the plant at another
+    pipe radius or inclination (mechanics with the arm geometry there, the drag law there; the controller, K and
+    its A2, B2 are the design's), or with the tilt reference a step (no tilt trajectory)."""
+    _, radius, inclination, reference = key
+    changes: dict = {}
+    if reference == "step":
+        changes["tilt_time"] = 0.0
+    if radius != config.pipe.radius or inclination != config.pipe.inclination:
+        if dynamics is None:
+            raise ConfigError(f"{where}: a scenario's pipe_radius or inclination needs the dynamics step's model")
+        try:
+            arm_geometry(config).beta(radius)
+        except InfeasibleDesignError as exc:
+            raise ConfigError(f"{where}.pipe_radius: {radius:.6g} m is outside the arm's reach ({exc})") from None
+        pipe = config.pipe.model_copy(update={"radius": radius, "inclination": inclination})
+        changes.update(mechanics=mechanics_from_parameters(dynamics.params.with_(pipe_radius=radius,
+                                                                                 inclination=inclination)),
+                       drag=drag_law(config.model_copy(update={"pipe": pipe}), drag), inclination=inclination)
+    return dataclasses.replace(setup, **changes) if changes else setup
+
+
+def disturbance_text(scenario: Scenario) -> str:
+    """One line naming a scenario's disturbance and its size, e.g. ``torque_step of 0.3 N*m on psi at 3 s``."""
+    d = scenario.disturbance
+    if d is None:
+        return ""
+    if d.kind == "torque_step":
+        return f"torque_step of {d.magnitude:.3g} N*m on {d.axis} at {d.start:.3g} s for {d.duration:.3g} s"
+    if d.kind == "flow_step":
+        return f"flow_step to {d.speed:.3g} m/s at {d.start:.3g} s"
+    if d.kind == "joint_bump":
+        return f"joint_bump of {d.height * 1e3:.3g} mm under wheel {d.wheel} at {d.start:.3g} s"
+    return (f"turbulence of {d.rms:.3g} N*m RMS up to {d.bandwidth:.3g} Hz (seed {d.seed or 0}) from "
+            f"{d.start_time:.3g} s")
+
+
+def _trace_of(trace: BatchTrace, b: int, v_ref: np.ndarray, tilt_ref: np.ndarray | None = None) -> dict:
     """The recorded series of run ``b``; a run that left the model ends at its last sample inside it.
 
     After the loss the simulator freezes the state and the controller keeps switching, so the samples from the lost
@@ -242,11 +299,22 @@ def _trace_of(trace: BatchTrace, b: int, v_ref: np.ndarray) -> dict:
     else:  # the samples before the lost instant (half a sample of slack for its float rounding)
         half = 0.5 * float(trace.t[1] - trace.t[0]) if len(trace.t) > 1 else 0.0
         keep = slice(0, int(np.searchsorted(trace.t, lost - half, side="right")))
-    return {key: np.asarray(values)[keep] for key, values in _full_trace_of(trace, b, v_ref).items()}
+    return {key: np.asarray(values)[keep] for key, values in _full_trace_of(trace, b, v_ref, tilt_ref).items()}
 
 
-def _full_trace_of(trace: BatchTrace, b: int, v_ref: np.ndarray) -> dict:
+def _full_trace_of(trace: BatchTrace, b: int, v_ref: np.ndarray, tilt_ref: np.ndarray | None = None) -> dict:
     rates = np.degrees(trace.body_rate[:, b])
+    extra: dict = {}
+    if tilt_ref is not None:
+        extra["phi_reference_deg"] = np.degrees(tilt_ref[:, b, 0])
+        extra["psi_reference_deg"] = np.degrees(tilt_ref[:, b, 1])
+    if trace.disturbance_force is not None:
+        extra["disturbance_torque_phi_N_m"] = trace.disturbance_force[:, b, 1]
+        extra["disturbance_torque_psi_N_m"] = trace.disturbance_force[:, b, 2]
+    if trace.wall_offset is not None:
+        extra.update({f"wall_offset{i + 1}_m": trace.wall_offset[:, b, i] for i in range(3)})
+    if trace.flow_speed is not None:
+        extra["flow_speed_m_per_s"] = trace.flow_speed[:, b]
     return {
         "t_s": trace.t,
         "phi_deg": np.degrees(trace.q[:, b, 1]),
@@ -264,39 +332,55 @@ def _full_trace_of(trace: BatchTrace, b: int, v_ref: np.ndarray) -> dict:
         **{f"torque{i + 1}_N_m": trace.torque[:, b, i] for i in range(3)},
         **{f"normal_force{i + 1}_N": trace.normal_force[:, b, i] for i in range(3)},
         "drag_force_N": trace.drag_force[:, b],
+        **extra,
     }
 
 
 def simulate_scenarios(config: DesignConfig, setup: SimSetup, scenarios: list[Scenario], *,
-                       open_loop: bool = False) -> tuple[list[ScenarioResult], dict]:
-    """Run ``scenarios`` (batched by duration) on the closed loop ``setup`` and evaluate each against ``criteria``."""
+                       open_loop: bool = False, dynamics: DynamicsResult | None = None,
+                       drag: DragResult | None = None) -> tuple[list[ScenarioResult], dict]:
+    """Run ``scenarios`` on the closed loop ``setup`` and evaluate each against ``criteria``.
+
+    The runs are batched by duration, pipe radius, inclination and tilt reference (:func:`scenario_setup`); a
+    scenario with its own pipe radius or inclination needs ``dynamics`` (and ``drag`` for its drag law).
+    """
     criteria = config.criteria
     driver = motor_driver(config)
     results: list[ScenarioResult | None] = [None] * len(scenarios)
     integrator: dict = {}
-    by_duration: dict[float, list[int]] = {}
+    by_key: dict[tuple, list[int]] = {}
     for index, s in enumerate(scenarios):
-        by_duration.setdefault(s.duration, []).append(index)
-    for indices in by_duration.values():
-        batch = scenario_batch([scenarios[i] for i in indices], setup)
+        by_key.setdefault(_scenario_key(config, s), []).append(index)
+    for key, indices in by_key.items():
+        where = f"scenarios ({scenarios[indices[0]].name})"
+        group_setup = scenario_setup(config, setup, key, dynamics=dynamics, drag=drag, where=where)
+        batch = scenario_batch([scenarios[i] for i in indices], group_setup)
         names = [scenarios[i].name for i in indices]
         label = f"{len(names)} scenario{'s' if len(names) != 1 else ''} ({', '.join(names)})"
-        with sim_progress.stage(label, float(batch.duration)):
-            trace = simulate_batch(setup, batch, open_loop=open_loop)
+        try:
+            with sim_progress.stage(label, float(batch.duration)):
+                trace = simulate_batch(group_setup, batch, open_loop=open_loop)
+        except ValueError as exc:  # a disturbance the run cannot carry (e.g. a bandwidth above Nyquist)
+            raise ConfigError(f"{where}.disturbance: {exc}") from None
         integrator = trace.integrator
-        v_ref = reference_velocity(trace, batch, setup.ramp_acceleration)
+        v_ref = reference_velocity(trace, batch, group_setup.ramp_acceleration)
+        tilt_ref = reference_tilt(trace, group_setup)
         for b, index in enumerate(indices):
             scenario = scenarios[index]
-            traction = np.abs(trace.torque[:, b]) / setup.mechanics.wheel_radius
+            traction = np.abs(trace.torque[:, b]) / group_setup.mechanics.wheel_radius
             metrics = run_metrics(trace.t, trace.q[:, b, 1], trace.q[:, b, 2], trace.body_rate[:, b],
                                   trace.qd[:, b, 0], scenario.velocity, trace.voltage[:, b], trace.current[:, b],
                                   traction, trace.normal_force[:, b], band=criteria.attitude_band,
                                   velocity_band=criteria.velocity_band,
                                   friction_coefficient=config.pipe.friction_coefficient,
-                                  lost_time=float(trace.lost_time[b]), transient_time=criteria.transient_time)
+                                  lost_time=float(trace.lost_time[b]), transient_time=criteria.transient_time,
+                                  disturbance_start=(scenario.disturbance.start_time
+                                                     if scenario.disturbance is not None else None),
+                                  phi_reference=tilt_ref[:, b, 0], psi_reference=tilt_ref[:, b, 1])
             margins = scenario_margins(scenario.name, metrics, criteria, open_loop=open_loop,
-                                       driver_current_limit=driver["max_continuous_current"], driver_name=driver.name)
-            results[index] = ScenarioResult(scenario, metrics, margins, _trace_of(trace, b, v_ref))
+                                       driver_current_limit=driver["max_continuous_current"], driver_name=driver.name,
+                                       disturbance=disturbance_text(scenario))
+            results[index] = ScenarioResult(scenario, metrics, margins, _trace_of(trace, b, v_ref, tilt_ref))
     return [r for r in results if r is not None], integrator
 
 
@@ -310,7 +394,8 @@ def run_simulate(config: DesignConfig, drag: DragResult | None, dynamics: Dynami
                           "or give --phi0 --psi0 --velocity")
     setup = build_setup(config, drag=drag, dynamics=dynamics, lqr=lqr, pid=pid, battery=battery)
     corners = supply_limits(config, battery)
-    results, integrator = simulate_scenarios(config, setup, scenarios, open_loop=open_loop)
+    results, integrator = simulate_scenarios(config, setup, scenarios, open_loop=open_loop, dynamics=dynamics,
+                                             drag=drag)
     entries = []
     for r in results:
         lim = corners[r.scenario.supply]
@@ -320,6 +405,14 @@ def run_simulate(config: DesignConfig, drag: DragResult | None, dynamics: Dynami
                  "duration_s": r.scenario.duration, "drag": r.scenario.drag, "supply": r.scenario.supply,
                  "supply_voltage_V": lim.supply_voltage, "supply_voltage_source": lim.supply_source,
                  "voltage_limit_V": lim.output_limit, "source": r.scenario.source,
+                 "disturbance": r.scenario.disturbance.to_dict() if r.scenario.disturbance is not None else None,
+                 "estimate_error_deg": ({"phi": math.degrees(r.scenario.estimate_error.phi),
+                                         "psi": math.degrees(r.scenario.estimate_error.psi)}
+                                        if r.scenario.estimate_error is not None else None),
+                 "pipe_radius_m": config.pipe.radius if r.scenario.pipe_radius is None else r.scenario.pipe_radius,
+                 "inclination_deg": math.degrees(config.pipe.inclination if r.scenario.inclination is None
+                                                 else r.scenario.inclination),
+                 "reference": r.scenario.reference,
                  "metrics": r.metrics.to_dict(), "margins": [m.to_dict() for m in r.margins]}
         if with_trace:
             entry["trace"] = r.trace

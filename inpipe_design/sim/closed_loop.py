@@ -31,13 +31,15 @@ import scipy.sparse
 from scipy.integrate import solve_ivp
 
 from inpipe_design.calc.constants import STANDARD_GRAVITY
-from inpipe_design.control.combined import CombinedController, ramp_reference
+from inpipe_design.control.combined import CombinedController, ramp_reference, tilt_reference
 from inpipe_design.control.observer import EncoderSpeed, ImuModel, MahonyFilter, rotation_pitch_yaw
 from inpipe_design.control.pid import PidGains
 from inpipe_design.sim import progress as sim_progress
+from inpipe_design.sim.disturbance import BatchDisturbances
 from inpipe_design.sim.plant import DragLaw, MechanicalModel, MotorElectrics, drag_fluctuation
 
-__all__ = ["SimSetup", "RunBatch", "BatchTrace", "simulate_batch", "resolve_method", "IMPLICIT_METHODS"]
+__all__ = ["SimSetup", "RunBatch", "BatchTrace", "simulate_batch", "resolve_method", "IMPLICIT_METHODS",
+           "reference_velocity", "reference_tilt"]
 
 #: solve_ivp methods that use a Jacobian (stiff solvers).
 IMPLICIT_METHODS = ("Radau", "BDF", "LSODA")
@@ -91,7 +93,8 @@ class RunBatch:
     """Initial conditions and commands of B runs (arrays of length B) sharing one duration [s].
 
     ``voltage_limit`` (B,) is each run's motor voltage limit [V] (its supply minus the driver drop); None: the
-    setup's ``voltage_limit`` for every run.
+    setup's ``voltage_limit`` for every run. ``disturbances`` (B entries, a disturbance or None; sim.disturbance)
+    and ``estimate_error`` (B, 2) [rad], the observer's initial error in (phi, psi).
     """
 
     phi0: np.ndarray
@@ -102,6 +105,8 @@ class RunBatch:
     seeds: np.ndarray
     drag_enabled: np.ndarray
     voltage_limit: np.ndarray | None = None
+    disturbances: tuple | None = None
+    estimate_error: np.ndarray | None = None
 
     @property
     def size(self) -> int:
@@ -109,16 +114,18 @@ class RunBatch:
 
     @staticmethod
     def of(phi0, psi0, velocity, duration, drag_fluctuation=0.0, seeds=0, drag_enabled=True,
-           voltage_limit=None) -> RunBatch:
+           voltage_limit=None, disturbances=None, estimate_error=None) -> RunBatch:
         phi0 = np.atleast_1d(np.asarray(phi0, float))
         n = len(phi0)
 
         def full(value, dtype=float):
             return np.broadcast_to(np.asarray(value, dtype), (n,)).copy()
 
+        errors = None if estimate_error is None else np.broadcast_to(np.asarray(estimate_error, float), (n, 2)).copy()
         return RunBatch(phi0, full(psi0), full(velocity), float(duration), full(drag_fluctuation),
                         full(seeds, np.int64), full(drag_enabled, bool),
-                        None if voltage_limit is None else full(voltage_limit))
+                        None if voltage_limit is None else full(voltage_limit),
+                        None if disturbances is None else tuple(disturbances), errors)
 
     def voltage_limits(self, default: float) -> np.ndarray:
         """Each run's voltage limit [V], ``default`` where the batch gives none."""
@@ -142,6 +149,9 @@ class BatchTrace:
     drag_force: np.ndarray
     integrator: dict = field(default_factory=dict)
     lost_time: np.ndarray | None = None  # (B,) time a run left the model's domain (a wheel off the wall), NaN
+    disturbance_force: np.ndarray | None = None  # (T, B, 3) external generalized force on (x, phi, psi)
+    wall_offset: np.ndarray | None = None        # (T, B, 3) radial inward offset of the wall under each wheel [m]
+    flow_speed: np.ndarray | None = None         # (T, B) signed flow speed of the drag law [m/s]
 
 
 def _body_rate(phi_rate, psi, psi_rate):
@@ -252,6 +262,22 @@ def simulate_batch(setup: SimSetup, runs: RunBatch, *, open_loop: bool = False) 
     lost_now = np.zeros(B, bool)    # set by the right-hand side when a run leaves it
     lost_time = np.full(B, np.nan)
     drag_on = runs.drag_enabled.astype(float)
+    disturbances = BatchDisturbances(runs.disturbances or [None] * B, steps, ts, mech.wheel_radius, runs.velocity,
+                                     setup.drag.flow_speed)
+    bump_capable = hasattr(mech, "wall_offset")
+    if disturbances.has_bump and not bump_capable:
+        raise ValueError("a joint_bump disturbance needs mechanics with a wall_offset (sim.mechanics)")
+    if bump_capable:
+        mech.wall_offset = None
+    sample = [0]  # the sample being integrated (the held turbulence value)
+
+    def inputs_at(t):
+        """(flow speed (B,) or None, generalized force (B, 3) or None) at time t; sets the bump's wall offset."""
+        if disturbances.has_bump:
+            mech.wall_offset = disturbances.wall_offset(t)
+        flow = disturbances.flow_speed(t) if disturbances.has_flow else None
+        force = disturbances.generalized_force(t, sample[0]) if disturbances.has_torque else None
+        return flow, force
 
     def currents_of(state, volts, axial):
         q, qd = state[:, 0:3], state[:, 3:6]
@@ -265,10 +291,14 @@ def simulate_batch(setup: SimSetup, runs: RunBatch, *, open_loop: bool = False) 
     def rhs(_t, flat):
         state = flat.reshape(B, n_state)
         q, qd = state[:, 0:3], state[:, 3:6]
-        axial = setup.drag.force(qd[:, 0], drag_factor)
+        flow, external = inputs_at(_t) if disturbances.any else (None, None)
+        axial = setup.drag.force(qd[:, 0], drag_factor, flow)
         current, rates = currents_of(state, voltage, axial)
         tau = motors.torque_per_amp * current
-        qdd = mech.accelerations(q, qd, tau, axial)
+        if external is None:
+            qdd = mech.accelerations(q, qd, tau, axial)
+        else:
+            qdd = mech.accelerations(q, qd, tau, axial, generalized_force=external)
         out = np.empty_like(state)
         out[:, 0:3] = qd
         out[:, 3:6] = qdd
@@ -283,7 +313,8 @@ def simulate_batch(setup: SimSetup, runs: RunBatch, *, open_loop: bool = False) 
         return out.ravel()
 
     record = {k: [] for k in ("t", "q", "qd", "voltage", "current", "torque", "body_rate", "estimate",
-                              "velocity_estimate", "normal_force", "drag_force")}
+                              "velocity_estimate", "normal_force", "drag_force", "disturbance_force",
+                              "wall_offset", "flow_speed")}
     previous_qd = y[:, 3:6].copy()
     nfev = 0
     njev = 0
@@ -294,6 +325,8 @@ def simulate_batch(setup: SimSetup, runs: RunBatch, *, open_loop: bool = False) 
     for k in range(steps + 1):
         t = k * ts
         q, qd = y[:, 0:3], y[:, 3:6]
+        sample[0] = k
+        flow_now, force_now = inputs_at(t) if disturbances.any else (None, None)
         # Sensors at the sample instant.
         R = rotation_pitch_yaw(q[:, 1], q[:, 2])
         accel_world = np.zeros((B, 3))
@@ -305,7 +338,9 @@ def simulate_batch(setup: SimSetup, runs: RunBatch, *, open_loop: bool = False) 
         if k == 0:
             # phi from gravity; psi (yaw about the body z axis) is not observable from gravity near phi = 0,
             # so the filter starts from the known placement psi0 and integrates the gyro (docs/control.md).
-            mahony.initialize(accel, psi=runs.psi0)
+            # A scenario's estimate_error offsets the start of the estimate from the true tilt.
+            error = runs.estimate_error if runs.estimate_error is not None else np.zeros((B, 2))
+            mahony.initialize(accel, psi=runs.psi0 + error[:, 1], phi_offset=error[:, 0])
         else:
             mahony.update(gyro, accel)
         phi_hat, psi_hat = mahony.pitch_yaw()
@@ -313,7 +348,7 @@ def simulate_batch(setup: SimSetup, runs: RunBatch, *, open_loop: bool = False) 
         x2_hat = np.stack([phi_hat, phid_hat, psi_hat, psid_hat], -1)
         wheel_speed = encoders.update(t, y[:, 6:9]) / mech.wheel_radius
 
-        current, _ = currents_of(y, voltage, setup.drag.force(qd[:, 0], drag_factor))
+        current, _ = currents_of(y, voltage, setup.drag.force(qd[:, 0], drag_factor, flow_now))
         torque = motors.torque_per_amp * current
         traction = np.abs(torque) / mech.wheel_radius
         record["t"].append(t)
@@ -326,7 +361,11 @@ def simulate_batch(setup: SimSetup, runs: RunBatch, *, open_loop: bool = False) 
         record["estimate"].append(np.where(alive[:, None], np.stack([phi_hat, psi_hat], -1), np.nan))
         record["velocity_estimate"].append(np.where(alive, wheel_speed.mean(axis=1) * mech.wheel_radius, np.nan))
         record["normal_force"].append(mech.normal_forces(q, traction))
-        record["drag_force"].append(setup.drag.force(qd[:, 0], drag_factor))
+        record["drag_force"].append(setup.drag.force(qd[:, 0], drag_factor, flow_now))
+        record["disturbance_force"].append(np.zeros((B, 3)) if force_now is None else force_now)
+        offset_now = mech.wall_offset if bump_capable else None
+        record["wall_offset"].append(np.zeros((B, 3)) if offset_now is None else np.array(offset_now, float))
+        record["flow_speed"].append(np.full(B, setup.drag.flow_speed) if flow_now is None else flow_now)
         sim_progress.advance(t)
         if k == steps:
             break
@@ -363,6 +402,8 @@ def simulate_batch(setup: SimSetup, runs: RunBatch, *, open_loop: bool = False) 
         lost_now[:] = False
         y = new_y
 
+    if bump_capable:
+        mech.wall_offset = None  # the mechanics may serve the next batch
     if jacobian is not None:
         nfev += jacobian.evaluations
         njev += jacobian.computed
@@ -381,3 +422,20 @@ def simulate_batch(setup: SimSetup, runs: RunBatch, *, open_loop: bool = False) 
 def reference_velocity(trace: BatchTrace, runs: RunBatch, acceleration: float) -> np.ndarray:
     """The trajectory generator's V_ref at the recorded times, (T, B) [m/s]."""
     return ramp_reference(trace.t[:, None], runs.velocity[None, :], acceleration)
+
+
+def reference_tilt(trace: BatchTrace, setup: SimSetup) -> np.ndarray:
+    """The controller's tilt reference (phi_ref, psi_ref) at the recorded times, (T, B, 2) [rad].
+
+    With a tilt trajectory (``tilt_time`` > 0 and the model A2 given) it runs from the first estimate to zero as the
+    controller's (``control.combined.tilt_reference``); otherwise (a step reference) it is zero.
+    """
+    out = np.zeros((len(trace.t), trace.q.shape[1], 2))
+    if setup.A2 is None or setup.tilt_time <= 0:
+        return out
+    start = np.zeros((trace.q.shape[1], 4))
+    start[:, 0], start[:, 2] = trace.estimate[0, :, 0], trace.estimate[0, :, 1]
+    for k, t in enumerate(trace.t):
+        ref, _ = tilt_reference(float(t), start, setup.tilt_time)
+        out[k, :, 0], out[k, :, 1] = ref[:, 0], ref[:, 2]
+    return out

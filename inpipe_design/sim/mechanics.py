@@ -12,6 +12,12 @@ forces from the same evaluation: the slip Jacobian J_c gives the slip velocities
 ``DynamicModel.lateral_friction`` the regularized Coulomb forces F_i (press N_i with the signed rolling
 traction (tau_i - c_w theta_i') / R_w) and Q = J_c^T F; with ``lateral_friction_coefficient`` 0 nothing is added.
 
+A joint bump (``sim.disturbance``) enters as ``wall_offset`` (B, 3) [m], the wall under each wheel moved radially
+inward: the wall contact of that wheel is g_i + (H - R_w)^2 - (H - R_w - delta_i)^2 = 0 (the pipe radius enters
+g_i only through its constant), so the arm angles solved with it carry the bump into the spring energy, the
+constraint's derivatives and the normal forces. An external generalized force (tilt torques of the disturbances)
+is added to the generalized forces of ``accelerations``.
+
 Normal forces for the slip check are ``DynamicModel.normal_forces`` (massless arm, moments about its hinge,
 weight shared by ``ModelParameters.weight_share``) with the traction's magnitude (the unloading direction).
 """
@@ -39,10 +45,13 @@ class DynamicsMechanics:
         self._friction = bool(np.any(np.asarray(params.lateral_friction_coefficient) != 0.0))
         #: The lateral friction's damping mu N / v_reg makes the tilt rates stiff (``closed_loop.resolve_method``).
         self.stiff = self._friction
+        #: Radial inward offset of the wall under each wheel (B, 3) [m] (a joint bump); None: the pipe's wall.
+        self.wall_offset: np.ndarray | None = None
 
     def _evaluate(self, q: np.ndarray, qd: np.ndarray, axial_force) -> tuple[np.ndarray, ...]:
         """(M entries (6, N), F at tau = 0 (3, N), J (N, 3, 3), beta (N, 3), J_c (N, 3, 3)) at a batch of states."""
-        key = (q.tobytes(), qd.tobytes(), np.asarray(axial_force).tobytes())
+        offset = b"" if self.wall_offset is None else np.asarray(self.wall_offset).tobytes()
+        key = (q.tobytes(), qd.tobytes(), np.asarray(axial_force).tobytes(), offset)
         if self._memo is not None and self._memo[0] == key:
             return self._memo[1]
         n = q.shape[0]
@@ -63,17 +72,39 @@ class DynamicsMechanics:
     def arm_angles(self, phi: np.ndarray, psi: np.ndarray) -> np.ndarray:
         """beta_i (N, 3) from the wall contact g_i = 0 (``DynamicModel.arm_angles_batch``), Newton's method
         started from the previous solution (the state moves little between evaluations). NaN where a wheel
-        cannot reach the wall."""
-        self._beta_last = self.model.arm_angles_batch(phi, psi, self.values, start=self._beta_last)
-        return self._beta_last
+        cannot reach the wall. With a ``wall_offset`` the bumped contact of that wheel is solved from there."""
+        beta = self.model.arm_angles_batch(phi, psi, self.values, start=self._beta_last)
+        offset = self.wall_offset
+        if offset is not None and np.shape(offset) == np.shape(beta) and np.any(offset != 0.0):
+            beta = self._bumped_arm_angles(phi, psi, beta, np.asarray(offset, float))
+        self._beta_last = beta
+        return beta
+
+    def _bumped_arm_angles(self, phi, psi, beta, offset) -> np.ndarray:
+        """Newton on g_i + (H - R_w)^2 - (H - R_w - delta_i)^2 = 0 from the unbumped angles (module docstring)."""
+        reach = self.params.pipe_radius - self.params.wheel_radius
+        shift = reach**2 - (reach - offset) ** 2
+        b = [np.where(np.isfinite(beta[..., i]), beta[..., i], np.nan) for i in range(3)]
+        for _ in range(30):
+            out = self.model.wall_batch(phi, psi, *b, self.values)
+            steps = [(out[i] + shift[..., i]) / out[3 + i] for i in range(3)]
+            b = [b[i] - steps[i] for i in range(3)]
+            if max(float(np.nanmax(np.abs(s))) if np.size(s) else 0.0 for s in steps) < 1e-12:
+                break
+        result = np.stack(b, axis=-1)
+        result[(result <= 0.0) | (result >= np.pi / 2)] = np.nan
+        return result
 
     def wheel_rates(self, q: np.ndarray, qd: np.ndarray, axial_force=0.0) -> np.ndarray:
         _, _, jacobian, _, _ = self._evaluate(q, qd, axial_force)
         return np.einsum("nij,nj->ni", jacobian, qd)
 
-    def accelerations(self, q, qd, tau, axial_force) -> np.ndarray:
+    def accelerations(self, q, qd, tau, axial_force, generalized_force=None) -> np.ndarray:
+        """qddot (N, 3); ``generalized_force`` (N, 3) [N, N*m, N*m] is an external force on (x, phi, psi)."""
         mass, forcing, jacobian, beta, slip_jacobian = self._evaluate(q, qd, axial_force)
         generalized = forcing + np.einsum("nij,ni->jn", jacobian, tau)
+        if generalized_force is not None:
+            generalized = generalized + np.asarray(generalized_force, float).T
         if self._friction:
             *_, q_friction = self.model.lateral_friction(beta, qd, tau, jacobian, slip_jacobian, self.params)
             generalized = generalized + q_friction.T

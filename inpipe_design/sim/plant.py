@@ -35,7 +35,11 @@ class MechanicalModel(Protocol):
     wheel_radius: float
 
     def accelerations(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, axial_force: np.ndarray) -> np.ndarray:
-        """qddot (B, 3) for q, qdot (B, 3), wheel torques tau (B, 3) [N*m] and F_x (B,) [N]."""
+        """qddot (B, 3) for q, qdot (B, 3), wheel torques tau (B, 3) [N*m] and F_x (B,) [N].
+
+        A model that takes a keyword ``generalized_force`` (B, 3) [N, N*m, N*m] (an external force on x, phi,
+        psi) can run the torque disturbances (sim.disturbance); one with a ``wall_offset`` attribute (B, 3) [m]
+        the joint bump. The closed loop passes them only to runs that have such a disturbance."""
 
     def wheel_rates(self, q: np.ndarray, qd: np.ndarray, axial_force: np.ndarray) -> np.ndarray:
         """theta_dot (B, 3) [rad/s] of the wheels (rolling without slip); ``axial_force`` is passed so that a
@@ -85,9 +89,12 @@ class DragLaw:
     coefficient: float
     flow_speed: float
 
-    def force(self, robot_speed: np.ndarray, factor: np.ndarray | float = 1.0) -> np.ndarray:
-        """Axial force F_x [N] on the robot (negative: against the motion)."""
-        v_rel = np.asarray(robot_speed, float) + self.flow_speed
+    def force(self, robot_speed: np.ndarray, factor: np.ndarray | float = 1.0,
+              flow_speed: np.ndarray | float | None = None) -> np.ndarray:
+        """Axial force F_x [N] on the robot (negative: against the motion); ``flow_speed`` [m/s] replaces the law's
+        own (a flow step)."""
+        flow = self.flow_speed if flow_speed is None else flow_speed
+        v_rel = np.asarray(robot_speed, float) + flow
         return -np.sign(v_rel) * self.coefficient * v_rel**2 * factor
 
 

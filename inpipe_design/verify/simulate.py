@@ -12,16 +12,28 @@ __all__ = ["scenario_margins"]
 
 
 def scenario_margins(name: str, metrics: RunMetrics, criteria: Criteria, *, open_loop: bool = False,
-                     driver_current_limit: float | None = None, driver_name: str = "the driver") -> list[Margin]:
+                     driver_current_limit: float | None = None, driver_name: str = "the driver",
+                     disturbance: str = "") -> list[Margin]:
     """One margin per criterion. A band never entered counts as an infinite entry time (fails).
+
+    ``disturbance`` describes the run's disturbance (e.g. ``torque_step 5 N*m on psi at 3 s``): a run that left
+    the model names it as the cause it could not hold; ``sim.<scenario>.tilt_tracking_error`` measures the true
+    tilt against the controller's tilt reference after the start-up transient.
 
     With ``driver_current_limit`` [A] (the driver's continuous rating per channel) the closed loop also gets
     ``sim.<scenario>.driver_current`` (peak |i| of any channel) and ``sim.<scenario>.driver_current_rms``.
     """
     prefix = f"sim.{name}"
     lost = metrics.left_model_at_s
+    against = f" against the {disturbance}" if disturbance else ""
     cause = (f"the run left the model at t = {lost:.3g} s (a wheel lost the wall): the controller could not hold "
-             f"the body" if math.isfinite(lost) else "")
+             f"the body{against} (peak motor voltage {metrics.peak_voltage_V:.3g} V, peak current "
+             f"{metrics.peak_current_A:.3g} A)" if math.isfinite(lost) else "")
+    tracking = metrics.tilt_tracking_error_deg
+    tracking_cause = (f"the true tilt left its reference by {tracking:.3g} deg{against} (peak motor voltage "
+                      f"{metrics.peak_voltage_V:.3g} V, peak current {metrics.peak_current_A:.3g} A)")
+    settle_again = (f", outside the {criteria.transient_time:.3g} s after the disturbance starts at "
+                    f"{metrics.disturbance_start_s:.3g} s" if disturbance else "")
     entry = metrics.band_entry_time_s if math.isfinite(metrics.band_entry_time_s) else math.inf
     envelope = metrics.body_rate_envelope_deg_per_s
     margins = [
@@ -32,11 +44,16 @@ def scenario_margins(name: str, metrics: RunMetrics, criteria: Criteria, *, open
         at_most(f"{prefix}.body_rate", envelope if math.isfinite(envelope) else math.inf,
                 math.degrees(criteria.max_body_rate), "deg/s", source="criteria.max_body_rate",
                 description=f"largest |body rate| about any axis after the band entry and "
-                            f"{criteria.transient_time:.3g} s", cause=cause),
+                            f"{criteria.transient_time:.3g} s{settle_again}", cause=cause),
         at_most(f"{prefix}.slip_ratio", metrics.max_slip_ratio, criteria.max_slip_ratio, "1",
                 source="criteria.max_slip_ratio",
                 description=f"max traction / (mu_s N) over wheels and time, worst at t = "
                             f"{metrics.max_slip_ratio_time_s:.3g} s", cause=cause),
+        at_most(f"{prefix}.tilt_tracking_error", tracking if math.isfinite(tracking) else math.inf,
+                math.degrees(criteria.max_tilt_tracking_error), "deg", source="criteria.max_tilt_tracking_error",
+                description=f"largest |phi - phi_ref|, |psi - psi_ref| of the true state after "
+                            f"{criteria.transient_time:.3g} s{against}; peak tilt {metrics.peak_tilt_deg:.3g} deg, "
+                            f"recovery {metrics.recovery_time_s:.3g} s", cause=cause or tracking_cause),
     ]
     if not open_loop:
         settle = metrics.velocity_settling_time_s
