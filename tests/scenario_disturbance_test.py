@@ -334,3 +334,12 @@ def test_a_scenario_pipe_radius_reaches_the_mechanics(loop):
         far = _scenario("far", pipe_radius="1 m")
         scenario_setup(config, setup, _scenario_key(config, far), dynamics=done["dynamics"].payload,
                        drag=done["drag"].payload)
+
+
+def test_a_turbulence_band_above_the_nyquist_frequency_names_the_key(loop):
+    from inpipe_design.pipeline.simulate import simulate_scenarios
+
+    config, done, setup = loop
+    fast = _scenario("fast", {"kind": "turbulence", "rms": "0.05 N*m", "bandwidth": "150 Hz"})
+    with pytest.raises(ConfigError, match=r"scenarios\.0\.disturbance\.bandwidth: 150 Hz .* Nyquist"):
+        simulate_scenarios(config, setup, [fast])

@@ -37,6 +37,19 @@ RATE_KEYS = sorted(k for k, kind in KEYS.items() if kind == "angular_speed")
 FREQUENCY_KEYS = sorted(k for k, kind in KEYS.items() if kind == "frequency")
 
 
+def _with_its_disturbance(key: str) -> str:
+    """A scenario disturbance's key, moved to the first paper scenario whose disturbance kind takes it."""
+    if ".disturbance." not in key:
+        return key
+    from inpipe_design.config.schema_control import DISTURBANCE_KEYS
+
+    field = key.rsplit(".", 1)[1]
+    for index, scenario in enumerate(load_config().scenarios):
+        if scenario.disturbance is not None and field in DISTURBANCE_KEYS[scenario.disturbance.kind]:
+            return f"scenarios.{index}.disturbance.{field}"
+    raise AssertionError(f"no scenario of configs/paper.yaml has a disturbance with {field}")
+
+
 def test_the_walk_finds_the_known_keys():
     assert {"pipe.inclination", "scenarios.0.phi0", "criteria.attitude_band"} <= set(ANGLE_KEYS)
     assert {"control.pid.bandwidth", "sensors.imu.mahony_kp"} <= set(RATE_KEYS)
@@ -69,10 +82,11 @@ def test_an_angular_rate_in_hz_is_converted_with_two_pi(key):
 
 @pytest.mark.parametrize("key", FREQUENCY_KEYS)
 def test_a_frequency_in_rad_per_s_is_converted_with_one_over_two_pi(key):
+    key = _with_its_disturbance(key)
     config = load_config(overrides=[f"{key}=628.3185307 rad/s"])
     node = config
     for part in key.split("."):
-        node = getattr(node, part)
+        node = node[int(part)] if part.isdigit() else getattr(node, part)
     assert node == pytest.approx(100.0, rel=1e-9)
 
 

@@ -107,6 +107,27 @@ def simulate(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = F
             lines.append("(supply: nom nominal, EoD end of discharge; entry: s into the attitude band for good; "
                          "|rate|: deg/s after it; v_settle: s; v_err: relative; V_pk: V; I_pk, I_rms: peak and RMS "
                          "current of the worst driver channel, A; slip: traction / (mu_s N))")
+            lines += ["", f"{'scenario':<18} {'peak_tilt':>9} {'recovery':>8} {'tracking':>8} {'slip_pk':>7} "
+                          f"{'I_pk':>5}  disturbance / conditions"]
+            for e in s["scenarios"]:
+                m = e["metrics"]
+                d = e.get("disturbance") or {}
+                what = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in d.items())
+                conditions = [what] if what else []
+                if e.get("estimate_error"):
+                    conditions.append(f"estimate error phi {e['estimate_error']['phi_deg']:.3g} deg, psi "
+                                      f"{e['estimate_error']['psi_deg']:.3g} deg")
+                if e.get("reference") == "step":
+                    conditions.append("step tilt reference")
+                if e.get("pipe_radius_m") is not None:
+                    conditions.append(f"pipe radius {e['pipe_radius_m']:.4g} m")
+                lines.append(f"{e['name']:<18} {num(m['peak_tilt_deg'], '9.2f')} {num(m['recovery_time_s'], '8.2f')} "
+                             f"{num(m['tilt_tracking_error_deg'], '8.2f')} {num(m['peak_slip_ratio'], '7.2f')} "
+                             f"{num(m['peak_driver_current_A'], '5.2f')}  {'; '.join(conditions)}")
+            lines.append("(peak_tilt: deg, largest |phi|, |psi| from the disturbance start (t = 0 without one); "
+                         "recovery: s from that start until both stay within the attitude band; tracking: deg, largest "
+                         "|tilt - tilt reference| of the true state after the transient; slip_pk: traction / (mu_s N); "
+                         "I_pk: A, worst driver channel)")
             return "\n".join(lines)
 
         emit([result], document=document, as_json=as_json, out=out, json_name="simulate.json",

@@ -220,7 +220,8 @@ class Disturbance(Section):
     @model_validator(mode="after")
     def _keys_of_kind(self) -> Disturbance:
         takes = DISTURBANCE_KEYS[self.kind]
-        given = {name for name in self.model_fields_set if name != "kind"}
+        # A key given as null (e.g. a resolved config dumped with every field) counts as not given.
+        given = {name for name in self.model_fields_set if name != "kind" and getattr(self, name) is not None}
         extra = sorted(given - set(takes))
         if extra:
             raise ValueError(f"a {self.kind} disturbance takes {', '.join(takes)}; "

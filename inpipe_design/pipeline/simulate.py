@@ -272,11 +272,32 @@ def scenario_setup(config: DesignConfig, setup: SimSetup, key: tuple, *, dynamic
     return dataclasses.replace(setup, **changes) if changes else setup
 
 
+def _check_turbulence(scenario: Scenario, index: int, sample_time: float) -> None:
+    """A turbulence's band must hold a frequency the run resolves and stay below the controller's Nyquist."""
+    d = scenario.disturbance
+    if d is None or d.kind != "turbulence":
+        return
+    nyquist, lowest = 0.5 / sample_time, 1.0 / scenario.duration
+    if not lowest <= d.bandwidth <= nyquist:
+        raise ConfigError(f"scenarios.{index}.disturbance.bandwidth: {d.bandwidth:.6g} Hz is outside "
+                          f"[{lowest:.6g}, {nyquist:.6g}] Hz: at least 1 / duration and at most the Nyquist "
+                          f"frequency 1 / (2 control.sample_time) of the held torque")
+
+
 def disturbance_text(scenario: Scenario) -> str:
-    """One line naming a scenario's disturbance and its size, e.g. ``torque_step of 0.3 N*m on psi at 3 s``."""
+    """One line naming a scenario's disturbance and its size, e.g. ``torque_step of 0.3 N*m on psi at 3 s``; without
+    one, its other test conditions (pipe radius, inclination, estimate error) or ''."""
     d = scenario.disturbance
     if d is None:
-        return ""
+        conditions = []
+        if scenario.pipe_radius is not None:
+            conditions.append(f"pipe radius {scenario.pipe_radius:.4g} m")
+        if scenario.inclination is not None:
+            conditions.append(f"inclination {math.degrees(scenario.inclination):.3g} deg")
+        if scenario.estimate_error is not None:
+            conditions.append(f"initial estimate error ({math.degrees(scenario.estimate_error.phi):.3g}, "
+                              f"{math.degrees(scenario.estimate_error.psi):.3g}) deg")
+        return " and the ".join(conditions)
     if d.kind == "torque_step":
         return f"torque_step of {d.magnitude:.3g} N*m on {d.axis} at {d.start:.3g} s for {d.duration:.3g} s"
     if d.kind == "flow_step":
@@ -351,6 +372,7 @@ def simulate_scenarios(config: DesignConfig, setup: SimSetup, scenarios: list[Sc
     by_key: dict[tuple, list[int]] = {}
     for index, s in enumerate(scenarios):
         by_key.setdefault(_scenario_key(config, s), []).append(index)
+        _check_turbulence(s, index, setup.sample_time)
     for key, indices in by_key.items():
         where = f"scenarios ({scenarios[indices[0]].name})"
         group_setup = scenario_setup(config, setup, key, dynamics=dynamics, drag=drag, where=where)
@@ -379,7 +401,9 @@ def simulate_scenarios(config: DesignConfig, setup: SimSetup, scenarios: list[Sc
                                   phi_reference=tilt_ref[:, b, 0], psi_reference=tilt_ref[:, b, 1])
             margins = scenario_margins(scenario.name, metrics, criteria, open_loop=open_loop,
                                        driver_current_limit=driver["max_continuous_current"], driver_name=driver.name,
-                                       disturbance=disturbance_text(scenario))
+                                       disturbance=disturbance_text(scenario),
+                                       disturbance_start=(scenario.disturbance.start_time
+                                                          if scenario.disturbance is not None else None))
             results[index] = ScenarioResult(scenario, metrics, margins, _trace_of(trace, b, v_ref, tilt_ref))
     return [r for r in results if r is not None], integrator
 
@@ -406,9 +430,9 @@ def run_simulate(config: DesignConfig, drag: DragResult | None, dynamics: Dynami
                  "supply_voltage_V": lim.supply_voltage, "supply_voltage_source": lim.supply_source,
                  "voltage_limit_V": lim.output_limit, "source": r.scenario.source,
                  "disturbance": r.scenario.disturbance.to_dict() if r.scenario.disturbance is not None else None,
-                 "estimate_error_deg": ({"phi": math.degrees(r.scenario.estimate_error.phi),
-                                         "psi": math.degrees(r.scenario.estimate_error.psi)}
-                                        if r.scenario.estimate_error is not None else None),
+                 "estimate_error": ({"phi_deg": math.degrees(r.scenario.estimate_error.phi),
+                                     "psi_deg": math.degrees(r.scenario.estimate_error.psi)}
+                                    if r.scenario.estimate_error is not None else None),
                  "pipe_radius_m": config.pipe.radius if r.scenario.pipe_radius is None else r.scenario.pipe_radius,
                  "inclination_deg": math.degrees(config.pipe.inclination if r.scenario.inclination is None
                                                  else r.scenario.inclination),

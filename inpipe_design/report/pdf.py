@@ -71,7 +71,8 @@ def _matrix_rows(value: Any) -> list[list[str]] | None:
 def _records(value: Any, limit: int = 30) -> list[dict[str, Any]] | None:
     """A short list of records (scenarios, iterations) flattened to scalar fields, else None.
 
-    Nested mappings one level down (``metrics``) are flattened; lists inside a record (its margins,
+    Nested mappings one level down (``metrics``, ``disturbance``) are flattened (a clashing key as
+    ``disturbance.duration_s``); lists inside a record (its margins,
     traces) are left out: margins are in the margin table, series in the CSV files.
     """
     if not isinstance(value, list) or not value or len(value) > limit or not all(isinstance(v, dict) for v in value):
@@ -80,8 +81,9 @@ def _records(value: Any, limit: int = 30) -> list[dict[str, Any]] | None:
     for record in value:
         flat: dict[str, Any] = {}
         for key, item in record.items():
-            if isinstance(item, dict):
-                flat.update({k: v for k, v in item.items() if _number_or_none(v) or isinstance(v, str | bool)})
+            if isinstance(item, dict):  # a key that clashes with one of the record's own is named by its mapping
+                flat.update({k if k not in record and k not in flat else f"{key}.{k}": v for k, v in item.items()
+                             if _number_or_none(v) or isinstance(v, str | bool)})
             elif _number_or_none(item) or isinstance(item, str | bool):
                 flat[key] = item
         flat_records.append(flat)

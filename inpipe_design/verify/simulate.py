@@ -13,11 +13,12 @@ __all__ = ["scenario_margins"]
 
 def scenario_margins(name: str, metrics: RunMetrics, criteria: Criteria, *, open_loop: bool = False,
                      driver_current_limit: float | None = None, driver_name: str = "the driver",
-                     disturbance: str = "") -> list[Margin]:
+                     disturbance: str = "", disturbance_start: float | None = None) -> list[Margin]:
     """One margin per criterion. A band never entered counts as an infinite entry time (fails).
 
-    ``disturbance`` describes the run's disturbance (e.g. ``torque_step 5 N*m on psi at 3 s``): a run that left
-    the model names it as the cause it could not hold; ``sim.<scenario>.tilt_tracking_error`` measures the true
+    ``disturbance`` describes the run's disturbance or test conditions (e.g. ``torque_step of 5 N*m on psi at 3 s``):
+    a run that left the model names it as what it could not hold; with ``disturbance_start`` [s] the body-rate
+    envelope leaves out the transient after it (sim.metrics); ``sim.<scenario>.tilt_tracking_error`` measures the true
     tilt against the controller's tilt reference after the start-up transient.
 
     With ``driver_current_limit`` [A] (the driver's continuous rating per channel) the closed loop also gets
@@ -33,7 +34,7 @@ def scenario_margins(name: str, metrics: RunMetrics, criteria: Criteria, *, open
     tracking_cause = (f"the true tilt left its reference by {tracking:.3g} deg{against} (peak motor voltage "
                       f"{metrics.peak_voltage_V:.3g} V, peak current {metrics.peak_current_A:.3g} A)")
     settle_again = (f", outside the {criteria.transient_time:.3g} s after the disturbance starts at "
-                    f"{metrics.disturbance_start_s:.3g} s" if disturbance else "")
+                    f"{disturbance_start:.3g} s" if disturbance_start is not None else "")
     entry = metrics.band_entry_time_s if math.isfinite(metrics.band_entry_time_s) else math.inf
     envelope = metrics.body_rate_envelope_deg_per_s
     margins = [
