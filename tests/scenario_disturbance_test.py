@@ -292,7 +292,8 @@ def test_a_torque_beyond_the_motors_fails_with_exit_1_and_names_why(loop, tmp_pa
                                          "start": "0.3 s", "duration": "0.3 s"}}]
     path = tmp_path / "design.yaml"
     path.write_text(yaml.safe_dump(raw))
-    result = CliRunner().invoke(app, ["simulate", str(path), "--json"])
+    # A short run: the tracking error is judged from 0.2 s on (criteria.transient_time).
+    result = CliRunner().invoke(app, ["simulate", str(path), "--json", "--set", "criteria.transient_time=0.2 s"])
     assert result.exit_code == 1, result.output
     doc = json.loads(result.stdout)
     entry = doc["scenarios"][0]
@@ -306,6 +307,8 @@ def test_a_torque_beyond_the_motors_fails_with_exit_1_and_names_why(loop, tmp_pa
                 "peak_driver_current_A"):
         assert key in entry["metrics"]
     assert entry["metrics"]["peak_tilt_deg"] > 10.0
+    assert entry["metrics"]["left_model_at_s"] > 0.3  # it fell over after the step began: a wheel lost the wall
+    assert "could not hold the body against the torque_step" in tracking["cause"]
 
 
 def test_step_reference_has_no_tilt_trajectory(loop):

@@ -119,7 +119,8 @@ def simulate(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = F
                                       f"{e['estimate_error']['psi_deg']:.3g} deg")
                 if e.get("reference") == "step":
                     conditions.append("step tilt reference")
-                if e.get("pipe_radius_m") is not None:
+                if e.get("pipe_radius_m") is not None and e["pipe_radius_m"] != (s.get("drag_law") or {}).get(
+                        "pipe_radius_m"):
                     conditions.append(f"pipe radius {e['pipe_radius_m']:.4g} m")
                 lines.append(f"{e['name']:<18} {num(m['peak_tilt_deg'], '9.2f')} {num(m['recovery_time_s'], '8.2f')} "
                              f"{num(m['tilt_tracking_error_deg'], '8.2f')} {num(m['peak_slip_ratio'], '7.2f')} "

@@ -32,7 +32,10 @@ def scenario_margins(name: str, metrics: RunMetrics, criteria: Criteria, *, open
              f"{metrics.peak_current_A:.3g} A)" if math.isfinite(lost) else "")
     tracking = metrics.tilt_tracking_error_deg
     tracking_cause = (f"the true tilt left its reference by {tracking:.3g} deg{against} (peak motor voltage "
-                      f"{metrics.peak_voltage_V:.3g} V, peak current {metrics.peak_current_A:.3g} A)")
+                      f"{metrics.peak_voltage_V:.3g} V, peak current {metrics.peak_current_A:.3g} A)"
+                      if math.isfinite(tracking) else
+                      f"no sample after the {criteria.transient_time:.3g} s transient (criteria.transient_time): "
+                      f"the run is too short to judge")
     settle_again = (f", outside the {criteria.transient_time:.3g} s after the disturbance starts at "
                     f"{disturbance_start:.3g} s" if disturbance_start is not None else "")
     entry = metrics.band_entry_time_s if math.isfinite(metrics.band_entry_time_s) else math.inf
