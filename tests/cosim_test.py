@@ -197,3 +197,16 @@ def test_contact_frame_puts_the_lateral_friction_across_the_rolling(design):
         normal, tangent1, tangent2 = data.contact[c].frame.reshape(3, 3)
         assert abs(normal[0]) < 1e-6 and abs(tangent1[0]) < 1e-6   # both across the axis
         assert abs(abs(tangent2[0]) - 1.0) < 1e-6                    # along the pipe axis
+
+
+def test_scenarios_the_mujoco_engine_cannot_carry_are_skipped_or_refused():
+    from inpipe_design.config import load_config
+    from inpipe_design.cosim.run import mujoco_unsupported
+
+    config = load_config(None)
+    reasons = {s.name: mujoco_unsupported(config, s) for s in config.scenarios}
+    assert reasons["exp-1"] is None
+    disturbed = [s for s in config.scenarios if s.disturbance is not None]
+    assert disturbed and all("disturbance" in reasons[s.name] for s in disturbed)
+    other_radius = [s for s in config.scenarios if s.disturbance is None and s.pipe_radius not in (None, config.pipe.radius)]
+    assert all("pipe radius" in reasons[s.name] for s in other_radius)

@@ -100,6 +100,7 @@ def cosim(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = Fals
                 lines.append(f"{row['name']:<13} " + " ".join(cells))
             lines.append("(L Lagrangian, M MuJoCo; entry: s into the attitude band for good; |rate|: deg/s after it; "
                          "v_set: velocity settling s; I_pk: A; lost: s when the run left the model; margins: MuJoCo)")
+            lines += [f"not co-simulated: {x['name']} ({x['reason']})" for x in run.skipped]
             return "\n".join(lines)
 
         emit([files], document=document, as_json=as_json, out=out, json_name="cosim.json", text=text, config=cfg)
