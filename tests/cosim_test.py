@@ -208,5 +208,6 @@ def test_scenarios_the_mujoco_engine_cannot_carry_are_skipped_or_refused():
     assert reasons["exp-1"] is None
     disturbed = [s for s in config.scenarios if s.disturbance is not None]
     assert disturbed and all("disturbance" in reasons[s.name] for s in disturbed)
-    other_radius = [s for s in config.scenarios if s.disturbance is None and s.pipe_radius not in (None, config.pipe.radius)]
+    other_radius = [s for s in config.scenarios
+                    if s.disturbance is None and s.pipe_radius not in (None, config.pipe.radius)]
     assert all("pipe radius" in reasons[s.name] for s in other_radius)
