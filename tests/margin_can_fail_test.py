@@ -132,6 +132,8 @@ CASES: dict[str, Case] = {
     "sim_velocity_settling_time": case("sim.*.velocity_settling_time", "criteria.max_velocity_settling_time=1 s",
                                        sim=True),
     "sim_velocity_error": case("sim.*.velocity_error", "criteria.max_velocity_error=0.0001", sim=True),
+    "sim_tilt_tracking_error": case("sim.*.tilt_tracking_error", "criteria.max_tilt_tracking_error=0.1 deg",
+                                    sim=True),
     "sim_driver_current": case("sim.*.driver_current", "motor.driver=toshiba_tb6612fng", sim=True),
 }
 
