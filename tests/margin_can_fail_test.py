@@ -45,12 +45,13 @@ class Case:
     overrides: tuple[str, ...]
     why: str = ""           # required when more than one margin fails: the coupling
     sim: bool = False       # run the simulation with :data:`SCENARIO`
+    steps: tuple[str, ...] | None = None  # run only these steps (and what they need): a design the later steps refuse
 
 
 def case(fails: str | tuple[str, ...], *overrides: str, why: str = "", sim: bool = False,
-         scenario: str = SCENARIO) -> Case:
+         scenario: str = SCENARIO, steps: tuple[str, ...] | None = None) -> Case:
     names = frozenset((fails,) if isinstance(fails, str) else fails)
-    return Case(names, tuple(overrides) + ((scenario,) if sim else ()), why, sim)
+    return Case(names, tuple(overrides) + ((scenario,) if sim else ()), why, sim, steps)
 
 
 _WIRE = ("the sizing takes the smallest preferred wire that meets the stresses and, when none does, the largest; "
@@ -132,6 +133,10 @@ CASES: dict[str, Case] = {
     "sim_velocity_settling_time": case("sim.*.velocity_settling_time", "criteria.max_velocity_settling_time=1 s",
                                        sim=True),
     "sim_velocity_error": case("sim.*.velocity_error", "criteria.max_velocity_error=0.0001", sim=True),
+    # the hinge on the axis: every dtheta_i/dphi = r_O sin(gamma_i) / R_w vanishes, B2 = 0 (docs/model.md); no LQR
+    # exists for an uncontrollable pair, so the case stops at the dynamics step
+    "dynamics_uncontrollable": case("dynamics.controllability_rank", "robot.arm.hinge_radius=0 mm",
+                                    "robot.arm.length=260 mm", steps=("dynamics",)),
     "sim_tilt_tracking_error": case("sim.*.tilt_tracking_error", "criteria.max_tilt_tracking_error=0.1 deg",
                                     sim=True),
     "sim_driver_current": case("sim.*.driver_current", "motor.driver=toshiba_tb6612fng", sim=True),
@@ -140,8 +145,6 @@ CASES: dict[str, Case] = {
 #: Gated margins for which no design change that fails them is known; each is an xfail with the reason, so the gap
 #: shows in every test run (and disappears when a case is found or the check becomes information).
 NO_CASE_KNOWN: dict[str, str] = {
-    "dynamics.controllability_rank": "three wheels at 120 deg (robot.number_of_wheels is fixed at 3) give two "
-                                     "independent tilt moments for every geometry tried; rank 4 looks structural",
     "sim.*.driver_current_rms": "the RMS of a run is at most its peak, so it fails only with sim.*.driver_current; "
                                 "the smallest rating in the catalog (TB6612FNG, 1.2 A) is above the RMS of every "
                                 "run tried (0.73 A for exp-4), and a steady overload (30 N drag, 0.5 m/s) also fails "
@@ -179,7 +182,7 @@ def test_coupled_cases_say_why():
 @pytest.mark.parametrize("key", list(CASES))
 def test_the_case_fails_exactly_its_margins(key):
     c = CASES[key]
-    failing, names = _failing(c.overrides, None if c.sim else NON_SIM_STEPS)
+    failing, names = _failing(c.overrides, c.steps or (None if c.sim else NON_SIM_STEPS))
     assert c.fails <= names, f"{key}: margins not produced: {c.fails - names}"
     assert failing == c.fails, f"{key}: failed {sorted(failing)}, expected {sorted(c.fails)}"
 
