@@ -236,3 +236,17 @@ def test_a_batched_sweep_writes_the_rows_of_the_point_by_point_sweep(tmp_path, m
             np.testing.assert_allclose(a.to_numpy(), b.to_numpy(), rtol=RTOL, equal_nan=True, err_msg=column)
         else:
             assert a.tolist() == b.tolist(), column
+
+
+def test_the_batched_battery_and_motor_bodies_run_without_falling_back(base_si, monkeypatch):
+    """A feasible point must not reach the scalar fallback of the battery or motor step (a silent fallback would
+    keep the results equal while the batched path does nothing)."""
+    from inpipe_design.pipeline import battery_batch
+
+    def refuse(name, config, done):
+        raise AssertionError(f"the batched {name} step fell back to the scalar path")
+
+    monkeypatch.setattr(battery_batch, "scalar_step", refuse)
+    configs = [_config(base_si), _config(base_si)]
+    for point in run_steps_batch(configs, ["motor"]):
+        assert point.ok, (point.failed_step, point.error)

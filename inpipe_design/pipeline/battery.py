@@ -106,11 +106,22 @@ def run_battery(config: DesignConfig, drag: DragResult, spring=None) -> StepResu
     if config.battery is None:
         raise ConfigError("battery: section missing; give battery.target_duration (or battery.mission_length) "
                           "and the case size battery.case_length, battery.case_width, battery.case_height")
+    return battery_step(config, drag, spring, sizing_operating_point(config, drag, spring))
+
+
+def battery_step(config: DesignConfig, drag: DragResult, spring, operating, *, load: _Load | None = None,
+                 packs: list[BatteryPack] | None = None, tables: bool = True) -> StepResult:
+    """The battery step on a computed ``operating = (gear-motor, driver, OperatingPoint)`` (Fig. 10 loop).
+
+    The one body of the step, for :func:`run_battery` and the batched path (``pipeline.battery_batch``), which
+    passes its own ``load`` (supplies computed for all points at once), the ``packs`` it built once, and
+    ``tables=False`` (no tables or figures in a sweep row)."""
     battery = config.battery
-    gear, driver, point = sizing_operating_point(config, drag, spring)
-    load = _Load(config.robot.number_of_wheels, point,
-                 number_of_drivers(config, driver) * (driver["quiescent_current"] + driver["logic_current"]),
-                 battery.electronics_current)
+    gear, driver, point = operating
+    if load is None:
+        load = _Load(config.robot.number_of_wheels, point,
+                     number_of_drivers(config, driver) * (driver["quiescent_current"] + driver["logic_current"]),
+                     battery.electronics_current)
     temperature = battery.temperature if battery.temperature is not None else config.flow.temperature
     target, target_source = target_duration(config)
     case = (battery.case_length, battery.case_width, battery.case_height)
@@ -118,7 +129,8 @@ def run_battery(config: DesignConfig, drag: DragResult, spring=None) -> StepResu
     # Voltage and current are selection constraints at the end of discharge (the cut-off voltage with the sag, the
     # highest current): the loop picks among the packs that meet them, or the closest one, whose margins then fail.
     screening = screen_packs(
-        candidate_packs(config), case=case, required_voltage=point.supply_voltage_required_V,
+        candidate_packs(config) if packs is None else packs, case=case,
+        required_voltage=point.supply_voltage_required_V,
         current_for=load.current_end_of_discharge, voltage_for=load.voltage_end_of_discharge,
         corner="at the end of discharge",
         voltage_detail=f" (terminal {point.terminal_voltage_V:.4g} V + driver drop {point.driver_drop_V:.4g} V)")
@@ -130,7 +142,7 @@ def run_battery(config: DesignConfig, drag: DragResult, spring=None) -> StepResu
     reason = sizing.reason if screening.constraints_met else f"{screening.shortfall}; {sizing.reason}"
     sizing = dataclasses.replace(sizing, reason=reason, supply_nominal=load.nominal(sizing.pack),
                                  supply_end_of_discharge=load.end_of_discharge(sizing.pack))
-    return _result(config, sizing, drag, spring, gear, load, screening, target_source, temperature)
+    return _result(config, sizing, drag, spring, gear, load, screening, target_source, temperature, tables=tables)
 
 
 @dataclass
@@ -210,7 +222,7 @@ def supply_summary(point: SupplyPoint) -> dict:
 
 
 def _result(config, sizing: BatterySizing, drag: DragResult, spring, gear: GearMotor, load: _Load,
-            screening: PackScreening, target_source, temperature) -> StepResult:
+            screening: PackScreening, target_source, temperature, *, tables: bool = True) -> StepResult:
     pack, target = sizing.pack, sizing.target_duration
     rejected = screening.rejected
     point = load.point
@@ -314,6 +326,8 @@ def _result(config, sizing: BatterySizing, drag: DragResult, spring, gear: GearM
                               required_voltage=required_voltage, terminal_voltage=eod.voltage,
                               corner="end of discharge", duration_cause=_duration_shortfall(config, sizing, rejected),
                               constraint_cause=screening.shortfall)
+    if not tables:
+        return StepResult(name="battery", summary=summary, margins=margins, steps=steps, payload=sizing)
     curve_currents = np.geomspace(max(sizing.current / 10, 1e-3),
                                   max(sizing.current * 10, pack.max_continuous_current), 60)
     curve = pd.DataFrame({"current_A": curve_currents,

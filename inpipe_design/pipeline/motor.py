@@ -116,7 +116,15 @@ def sizing_operating_point(config: DesignConfig, drag: DragResult,
 
 def run_motor(config: DesignConfig, drag: DragResult, spring=None, battery: BatterySizing | None = None) -> StepResult:
     """Operating point of each gear-motor at the extreme condition (eqs 4-5) and its margins at both supplies."""
-    motor, driver, point = sizing_operating_point(config, drag, spring)
+    return motor_step(config, drag, spring, battery, sizing_operating_point(config, drag, spring))
+
+
+def motor_step(config: DesignConfig, drag: DragResult, spring, battery: BatterySizing | None, operating) -> StepResult:
+    """The motor step on a computed ``operating = (gear-motor, driver, OperatingPoint)``: margins, summary, sheet.
+
+    The one body of the step, for :func:`run_motor` and the batched path (``pipeline.battery_batch``), which
+    computes the operating points of all its points at once."""
+    motor, driver, point = operating
     traction = sizing_traction(drag, spring)
     override = config.motor.supply_voltage
     supply, supply_source = supply_voltage(override, "motor.supply_voltage", battery, "nominal")
