@@ -215,11 +215,11 @@ def test_bad_region_config_exits_2_naming_the_key(cli, override, key):
 
 def test_the_whole_chain_runs_the_map_only_when_region_in_design_is_true():
     from inpipe_design.config import load_config
-    from inpipe_design.pipeline.design import STEPS, step_spec
+    from inpipe_design.pipeline.design import all_steps, step_spec
 
     config = load_config(None)
     assert config.region.in_design is False
-    whole_chain = [spec.name for spec in STEPS if spec.enabled(config)]
+    whole_chain = [spec.name for spec in all_steps() if spec.enabled(config)]
     assert "region" not in whole_chain and "simulate" in whole_chain
     switched_on = config.model_copy(update={"region": config.region.model_copy(update={"in_design": True})})
     assert step_spec("region").enabled(switched_on)

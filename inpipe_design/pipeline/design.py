@@ -26,7 +26,8 @@ from inpipe_design.pipeline.result import StepResult
 from inpipe_design.pipeline.simulate import SIMULATE_CONFIG_KEYS, run_simulate
 from inpipe_design.pipeline.spring import run_spring
 
-__all__ = ["StepSpec", "STEPS", "STEP_ORDER", "step_spec", "run_step", "run_until", "step_cache_key",
+__all__ = ["StepSpec", "STEPS", "STEP_ORDER", "EXTRA_STEPS", "all_steps", "step_spec", "run_step", "run_until",
+           "step_cache_key",
            "steps_with_needs"]
 
 
@@ -81,19 +82,30 @@ STEPS: list[StepSpec] = [
              config_keys=SIMULATE_CONFIG_KEYS,
              description="nonlinear closed loop over the scenarios at their supply, criteria (paper section V, "
                          "Figs. 13, 15)"),
+]
+#: The default chain: what ``inpipe design`` (a run without ``steps``) runs, in this order.
+STEP_ORDER = [s.name for s in STEPS]
+
+#: Steps outside the default chain: run when named (``steps=[...]``, their own command) or when their
+#: ``enabled_by`` key is true. They come after the chain.
+EXTRA_STEPS: list[StepSpec] = [
     StepSpec("region", run_region, needs=("drag", "dynamics", "lqr", "pid", "battery"),
              config_keys=REGION_CONFIG_KEYS, enabled_by="region.in_design",
              description="region of attraction: a grid of initial tilts through the batched closed loop, each point "
                          "classified, the smallest unrecovered tilt against criteria.min_recoverable_tilt (issue 18)"),
 ]
-STEP_ORDER = [s.name for s in STEPS]
+
+
+def all_steps() -> list[StepSpec]:
+    """The chain's steps, then the extra ones (read at call time: tests may replace :data:`STEPS`)."""
+    return [*STEPS, *EXTRA_STEPS]
 
 
 def step_spec(name: str) -> StepSpec:
-    for spec in STEPS:
+    for spec in all_steps():
         if spec.name == name:
             return spec
-    raise KeyError(f"unknown step {name!r}; steps: {', '.join(s.name for s in STEPS)}")
+    raise KeyError(f"unknown step {name!r}; steps: {', '.join(s.name for s in all_steps())}")
 
 
 def _config_value(data: dict, path: str):
@@ -133,7 +145,7 @@ def steps_with_needs(names: Iterable[str]) -> list[str]:
         if name not in wanted:
             wanted.add(name)
             todo.extend(step_spec(name).needs)
-    return [spec.name for spec in STEPS if spec.name in wanted]
+    return [spec.name for spec in all_steps() if spec.name in wanted]
 
 
 def run_until(config: DesignConfig, last: str, *, include_last: bool = True,
@@ -147,7 +159,7 @@ def run_until(config: DesignConfig, last: str, *, include_last: bool = True,
     if not include_last:
         wanted = steps_with_needs(step_spec(last).needs)
     done: dict[str, StepResult] = {}
-    todo = [s for s in STEPS if s.name in wanted]
+    todo = [s for s in all_steps() if s.name in wanted]
     for index, spec in enumerate(todo):
         if progress is not None:
             progress(spec.name, index, len(todo))

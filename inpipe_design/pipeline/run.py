@@ -156,7 +156,7 @@ def run_design(config: DesignConfig, *, overrides: list[str] | None = None, cach
     needs them. ``draw_figures`` may also name the steps whose figures are wanted (the others run as with False).
     """
     wanted = set(registry.steps_with_needs(steps)) if steps is not None else None
-    specs = [spec for spec in registry.STEPS
+    specs = [spec for spec in registry.all_steps()
              if (spec.name in wanted if wanted is not None else spec.enabled(config))]
     memo: dict[str, str] = {}
     records = {spec.name: StepRecord(spec.name, spec.description, tuple(spec.needs),
