@@ -35,7 +35,8 @@ def scenarios():
 def test_a_lost_run_ends_where_it_left_the_model(scenarios):
     sample_time = load_config(PAPER).control.sample_time
     lost = [r for r in scenarios if math.isfinite(r.metrics.left_model_at_s)]
-    assert [r.scenario.name for r in lost] == ["exp-2"]
+    # radius-min (gate: false) falls too: the 7 in LQR is unstable in a 4.5 in pipe (docs/control.md)
+    assert [r.scenario.name for r in lost] == ["exp-2", "radius-min"]
     for r in scenarios:
         t = np.asarray(r.trace["t_s"])
         assert all(len(values) == len(t) for values in r.trace.values())

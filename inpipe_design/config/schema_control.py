@@ -323,7 +323,7 @@ class Criteria(Section):
                                  "after the start-up transient (transient_time)") = math.radians(2)
     min_recoverable_tilt: Qty("angle", ge=0, le=math.pi / 2, doc="smallest initial tilt sqrt(phi0^2 + psi0^2) the "
                               "region of attraction may fail to recover from (region.min_unrecovered_tilt)") = (
-        math.radians(15))
+        float(f"{math.radians(15):.12g}"))  # as the unit parser gives it: a resolved config reloads exactly
 
 
 class Simulation(Section):

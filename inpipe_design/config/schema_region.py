@@ -16,6 +16,12 @@ from inpipe_design.config.fields import Qty, Section
 
 __all__ = ["Region", "MAX_REGION_POINTS"]
 
+def _angle(degrees: float) -> float:
+    """A default angle [rad] as the unit parser gives it (12 significant digits), so a resolved config that writes
+    it out reloads to the same value and hash."""
+    return float(f"{math.radians(degrees):.12g}")
+
+
 #: Most grid points per velocity (a 2.5 deg grid over +/-25 deg is 441; 0.5 deg over +/-25 deg is 10201).
 MAX_REGION_POINTS = 20_000
 
@@ -31,10 +37,10 @@ class Region(Section):
                             "region.min_unrecovered_tilt; false (default while the bundled design fails the gate, "
                             "docs/control.md): only 'inpipe region' and steps=['region'] run it")
     phi_range: Qty("angle", gt=0, le=math.radians(60), doc="half-width of the phi0 grid: phi0 in +/- this") = (
-        math.radians(25))
+        _angle(25))
     psi_range: Qty("angle", gt=0, le=math.radians(60), doc="half-width of the psi0 grid: psi0 in +/- this") = (
-        math.radians(25))
-    step: Qty("angle", gt=0, le=math.radians(30), doc="grid spacing of phi0 and psi0") = math.radians(2.5)
+        _angle(25))
+    step: Qty("angle", gt=0, le=math.radians(30), doc="grid spacing of phi0 and psi0") = _angle(2.5)
     velocities: list[Qty("speed", ge=0, le=5, doc="desired robot velocity V_d of one map")] = Field(
         default_factory=lambda: [0.1, 0.35], min_length=1, max_length=10,
         description="desired velocities, one map each (default the paper's 0.1 and 0.35 m/s, experiments 1 and 4)")
