@@ -346,3 +346,16 @@ def test_a_turbulence_band_above_the_nyquist_frequency_names_the_key(loop):
     fast = _scenario("fast", {"kind": "turbulence", "rms": "0.05 N*m", "bandwidth": "150 Hz"})
     with pytest.raises(ConfigError, match=r"scenarios\.0\.disturbance\.bandwidth: 150 Hz .* Nyquist"):
         simulate_scenarios(config, setup, [fast])
+
+
+def test_a_disturbance_made_by_set_without_its_kind_names_the_set_option():
+    """A --set that creates a scenario's disturbance without its kind (found by the fuzz test): the one-line error
+    names the --set option, not the design file's line."""
+    from inpipe_design.config import load_config
+    from inpipe_design.errors import ConfigError
+
+    with pytest.raises(ConfigError) as info:
+        load_config(None, ["scenarios.0.disturbance.axis=psi"])
+    message = str(info.value)
+    assert message.startswith("--set scenarios.0.disturbance.axis: ") and "disturbance.kind" in message
+    assert "\n" not in message

@@ -447,7 +447,12 @@ def _overrides_of(key: str, overridden: set[str], section: bool) -> list[str]:
     if above:
         return [max(above, key=len)]
     if section:
-        return sorted(k for k in overridden if key == "" or k.startswith(f"{key}."))[:3]
+        inside = sorted(k for k in overridden if key == "" or k.startswith(f"{key}."))[:3]
+        if inside or "." not in key:
+            return inside
+        # a key missing from a section that a --set made (a disturbance given only its axis): the --set keys beside it
+        parent = key.rsplit(".", 1)[0]
+        return sorted(k for k in overridden if k.startswith(f"{parent}."))[:3]
     return []
 
 
