@@ -66,6 +66,13 @@ def _lines(out) -> list[str]:
 def _rerun(plan, out, monkeypatch):
     counter = _Counter(evaluate_module.evaluate_point)
     monkeypatch.setattr(evaluate_module, "evaluate_point", counter)
+    batch = evaluate_module.evaluate_batch
+
+    def counted_batch(context, points):  # a chunk of several points goes through the batched steps (issue 14)
+        counter.calls += len(points)
+        return batch(context, points)
+
+    monkeypatch.setattr(evaluate_module, "evaluate_batch", counted_batch)
     return run_sweep(plan, out), counter
 
 
