@@ -5,7 +5,8 @@
 #     selection constraint, so the battery step takes the 4S3P pack (9.8 V at its cut-off) instead of failing
 #     motor.voltage_end_of_discharge with the 3S3P pack (it did before issue 12);
 #   - sim.exp-3 / sim.exp-4 driver_current: recovering from the experiments' (-9, +5) / (-9, -6) deg draws 3.1-3.7 A
-#     per channel for 0.2-0.5 s, above the L298's 2 A continuous rating (and its 2.5 A / 3 A peaks);
+#     per channel for 0.2-0.5 s, above the L298's 2.5 A repetitive peak rating (the margin; also above its 2 A
+#     continuous and 3 A single-pulse ratings);
 #   - exp-3-eod, exp-4-eod: at the end of discharge the 4.4 V left after the drop cannot hold the tilt: they fall
 #     over within 0.15 s.
 #   - with the lateral wheel friction on (the schema's default, dynamics.lateral_friction: true) the motors cannot

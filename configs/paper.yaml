@@ -58,7 +58,7 @@ drag:
 motor:
   model: {value: maxon_dcx22s_12v, source: "paper Table I: Maxon DCX22S, 12V (catalog inpipe_design/data/catalog/motors.yaml)"}
   gearhead: {value: maxon_gpx22up_26, source: "paper Table I: Ultra-performance GPX22UP, 26:1"}
-  driver: {value: st_vnh5019, source: "changed from the paper's L298N (Table I; kept in configs/paper-as-published.yaml): with the pack's end-of-discharge voltage the L298's ~2.9 V bridge drop leaves too little for the motors (motor.voltage_end_of_discharge 0.76), and recovering from the experiments' tilts draws 3.1-3.7 A, above its 2 A rating; a MOSFET bridge (36 mOhm, 12 A) passes both (docs/power.md)"}
+  driver: {value: st_vnh5019, source: "changed from the paper's L298N (Table I; kept in configs/paper-as-published.yaml): with the pack's end-of-discharge voltage the L298's ~2.9 V bridge drop leaves too little for the motors (motor.voltage_end_of_discharge 0.76), and recovering from the experiments' tilts draws 3.1-3.7 A, above its 2.5 A repetitive peak rating; a MOSFET bridge (36 mOhm, 12 A) passes both (docs/power.md)"}
 
 # --- Dynamic model (issue 4, docs/model.md) ---
 dynamics:

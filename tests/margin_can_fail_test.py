@@ -14,8 +14,8 @@ fail", is the same table in words.
 
 Expected failures come from hand reasoning on the design (values in docs/control.md), not from the code's output:
 e.g. a 30 kN/m spring is below the 41 kN/m the paper's radius range needs (eq 16), a 1.5 mm pin carries the 1.24 kN
-spring force at 350 MPa in double shear (> 0.577 x 585 MPa), the TB6612FNG is rated 1.2 A per channel while exp-1
-recovers with 1.5 A.
+spring force at 350 MPa in double shear (> 0.577 x 585 MPa), the TB6612FNG is rated 2 A repetitive peak per channel
+while recovering from exp-4's tilt draws more than 3 A.
 """
 
 from __future__ import annotations
@@ -139,17 +139,25 @@ CASES: dict[str, Case] = {
                                     "robot.arm.length=260 mm", steps=("dynamics",)),
     "sim_tilt_tracking_error": case("sim.*.tilt_tracking_error", "criteria.max_tilt_tracking_error=0.1 deg",
                                     sim=True),
-    "sim_driver_current": case("sim.*.driver_current", "motor.driver=toshiba_tb6612fng", sim=True),
+    # exp-4's tilt (-9, -6) deg: the recovery's first swing draws well above the TB6612FNG's 2 A repetitive peak
+    # (the L298N design draws 3.1-3.7 A there, configs/paper-as-published.yaml), while over 5 s the RMS stays
+    # below its 1.2 A continuous rating (the swing lasts about 0.3 s)
+    "sim_driver_current": case("sim.*.driver_current", "motor.driver=toshiba_tb6612fng",
+                               scenario=('scenarios=[{name: case, drag: none, phi0: "-9 deg", psi0: "-6 deg", '
+                                         'velocity: "0.1 m/s", duration: "5 s"}]'), sim=True),
+    # a vertical pipe: the motors carry the weight all the time, m g R_w / (3 n eta k_t) = 19.6 N x 0.025 m /
+    # (3 x 26 x 0.8 x 9.5 mN*m/A) = 0.83 A per motor, plus the drag of the design flow against the robot and the
+    # rolling resistance, about 1.2 A: a steady load with no transient, so the RMS reaches the 1.2 A continuous
+    # rating while the peak stays far below the 2 A repetitive peak
+    "sim_driver_current_rms": case("sim.*.driver_current_rms", "motor.driver=toshiba_tb6612fng",
+                                   scenario=('scenarios=[{name: case, phi0: "0 deg", psi0: "0 deg", '
+                                             'velocity: "0.2 m/s", duration: "3 s", inclination: "90 deg"}]'),
+                                   sim=True),
 }
 
 #: Gated margins for which no design change that fails them is known; each is an xfail with the reason, so the gap
 #: shows in every test run (and disappears when a case is found or the check becomes information).
-NO_CASE_KNOWN: dict[str, str] = {
-    "sim.*.driver_current_rms": "the RMS of a run is at most its peak, so it fails only with sim.*.driver_current; "
-                                "the smallest rating in the catalog (TB6612FNG, 1.2 A) is above the RMS of every "
-                                "run tried (0.73 A for exp-4), and a steady overload (30 N drag, 0.5 m/s) also fails "
-                                "the spring and the velocity criteria; no case isolates it yet",
-}
+NO_CASE_KNOWN: dict[str, str] = {}
 
 
 def normalised(name: str) -> str:

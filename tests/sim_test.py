@@ -402,6 +402,13 @@ def test_driver_current_peak_and_rms_per_channel_by_hand():
     assert margins["sim.x.driver_current"].value == pytest.approx(2.5) and not margins["sim.x.driver_current"].passed
     assert margins["sim.x.driver_current"].limit == 2.0
     assert margins["sim.x.driver_current_rms"].passed
+    # With the catalog's repetitive peak rating the peak is judged against it, the RMS against the continuous one:
+    # the L298N's 2.5 A passes the 2.5 A spike, and a 0.7 A continuous rating fails the 1.41 A RMS alone.
+    rated = {x.name: x for x in scenario_margins("x", m, Criteria(), driver_current_limit=0.7,
+                                                 driver_peak_current_limit=2.5, driver_name="L298N")}
+    assert rated["sim.x.driver_current"].limit == 2.5 and rated["sim.x.driver_current"].passed
+    assert "repetitive peak" in rated["sim.x.driver_current"].source
+    assert rated["sim.x.driver_current_rms"].limit == 0.7 and not rated["sim.x.driver_current_rms"].passed
     # A run that left the model: its frozen samples after that time do not count.
     lost = run_metrics(t, zeros[:, 0], zeros[:, 0], zeros, np.full(len(t), 0.1), 0.1, zeros, current, zeros,
                        np.ones((len(t), 3)), band=np.radians(2), velocity_band=0.1, friction_coefficient=0.8,

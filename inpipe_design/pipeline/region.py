@@ -175,7 +175,8 @@ def map_velocity(config: DesignConfig, setup: SimSetup, velocity: float, phi0: n
     points: list[RegionPoint] = []
     for i, (m, events, _, _) in enumerate(runs):
         margins = scenario_margins("region", m, criteria, driver_current_limit=driver["max_continuous_current"],
-                                   driver_name=driver.name)
+                                   driver_name=driver.name,
+                                   driver_peak_current_limit=driver.get("peak_current_repetitive"))
         cls = classify_point(events, m.band_entry_time_s, m.left_model_at_s, m.max_slip_ratio,
                              criteria.max_slip_ratio, margins, duration=region.duration,
                              band_deg=math.degrees(criteria.attitude_band))

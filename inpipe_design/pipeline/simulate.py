@@ -404,6 +404,7 @@ def simulate_scenarios(config: DesignConfig, setup: SimSetup, scenarios: list[Sc
                                   phi_reference=tilt_ref[:, b, 0], psi_reference=tilt_ref[:, b, 1])
             margins = scenario_margins(scenario.name, metrics, criteria, open_loop=open_loop,
                                        driver_current_limit=driver["max_continuous_current"], driver_name=driver.name,
+                                       driver_peak_current_limit=driver.get("peak_current_repetitive"),
                                        disturbance=disturbance_text(scenario),
                                        disturbance_start=(scenario.disturbance.start_time
                                                           if scenario.disturbance is not None else None))
@@ -468,13 +469,17 @@ def run_simulate(config: DesignConfig, drag: DragResult | None, dynamics: Dynami
         steps.append(law.step())
     if not open_loop:
         worst = max(results, key=lambda r: r.metrics.driver_current_peak_A)
+        repetitive = driver.get("peak_current_repetitive")
+        peak_text = (f"{repetitive:.3g} A" if repetitive is not None
+                     else f"not given, the continuous {driver['max_continuous_current']:.3g} A instead")
         steps.append(CalcStep(
             "Peak driver-channel current of each scenario", "I_pk = max over channels and time of |i|",
             "simulated armature currents (one driver channel per motor)",
             {r.scenario.name: (r.metrics.driver_current_peak_A, "A") for r in results},
             ("I_pk", worst.metrics.driver_current_peak_A, "A"),
-            note=f"largest in {worst.scenario.name}; {driver.name} continuous rating "
-                 f"{driver['max_continuous_current']:.3g} A per channel (margins sim.<scenario>.driver_current)"))
+            note=f"largest in {worst.scenario.name}; {driver.name} repetitive peak rating {peak_text} per channel "
+                 f"(margins sim.<scenario>.driver_current); the RMS against the continuous rating "
+                 f"{driver['max_continuous_current']:.3g} A (sim.<scenario>.driver_current_rms)"))
     tables = {f"trace_{r.scenario.name}.csv": pd.DataFrame(r.trace) for r in results}
     from inpipe_design.plots.sim import plot_scenarios
 

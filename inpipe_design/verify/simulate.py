@@ -13,6 +13,7 @@ __all__ = ["scenario_margins"]
 
 def scenario_margins(name: str, metrics: RunMetrics, criteria: Criteria, *, open_loop: bool = False,
                      driver_current_limit: float | None = None, driver_name: str = "the driver",
+                     driver_peak_current_limit: float | None = None,
                      disturbance: str = "", disturbance_start: float | None = None) -> list[Margin]:
     """One margin per criterion. A band never entered counts as an infinite entry time (fails).
 
@@ -22,7 +23,10 @@ def scenario_margins(name: str, metrics: RunMetrics, criteria: Criteria, *, open
     tilt against the controller's tilt reference after the start-up transient.
 
     With ``driver_current_limit`` [A] (the driver's continuous rating per channel) the closed loop also gets
-    ``sim.<scenario>.driver_current`` (peak |i| of any channel) and ``sim.<scenario>.driver_current_rms``.
+    ``sim.<scenario>.driver_current_rms`` (the RMS over the run of any channel, against the continuous rating: it
+    sets the heating) and ``sim.<scenario>.driver_current`` (peak |i| of any channel) against
+    ``driver_peak_current_limit`` [A], the repetitive peak rating (the catalog's ``peak_current_repetitive``), or
+    the continuous rating when the catalog gives no peak rating.
     """
     prefix = f"sim.{name}"
     lost = metrics.left_model_at_s
@@ -73,12 +77,18 @@ def scenario_margins(name: str, metrics: RunMetrics, criteria: Criteria, *, open
         if driver_current_limit is not None:
             peaks = ", ".join(f"{v:.3g}" for v in metrics.driver_current_peak_per_channel_A)
             rms = ", ".join(f"{v:.3g}" for v in metrics.driver_current_rms_per_channel_A)
+            continuous = f"catalog {driver_name}: max. continuous current per channel"
+            if driver_peak_current_limit is None:
+                peak_limit, peak_source = driver_current_limit, continuous + " (the catalog gives no peak rating)"
+            else:
+                peak_limit = driver_peak_current_limit
+                peak_source = f"catalog {driver_name}: repetitive peak current per channel"
             margins += [
-                at_most(f"{prefix}.driver_current", metrics.driver_current_peak_A, driver_current_limit, "A",
-                        source=f"catalog {driver_name}: max. continuous current per channel",
+                at_most(f"{prefix}.driver_current", metrics.driver_current_peak_A, peak_limit, "A",
+                        source=peak_source,
                         description=f"peak |current| of any driver channel (channels: {peaks} A)"),
                 at_most(f"{prefix}.driver_current_rms", metrics.driver_current_rms_A, driver_current_limit, "A",
-                        source=f"catalog {driver_name}: max. continuous current per channel",
+                        source=continuous,
                         description=f"RMS current over the run of any driver channel (channels: {rms} A)"),
             ]
     return margins

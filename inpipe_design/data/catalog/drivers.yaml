@@ -2,8 +2,8 @@
 fields:
   description: text
   channels: integer                     # motors one chip drives
-  max_continuous_current: current       # per channel, DC (the simulation's driver_current margins)
-  peak_current_repetitive: current      # per channel, repetitive peak (information, optional)
+  max_continuous_current: current       # per channel, DC (the simulation's driver_current_rms margins)
+  peak_current_repetitive: current      # per channel, repetitive peak (the driver_current margins; optional: the continuous rating instead)
   peak_current_non_repetitive: current  # per channel, single short pulse (information, optional)
   max_supply_voltage: voltage
   drop_offset: voltage
