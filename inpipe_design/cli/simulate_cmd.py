@@ -98,7 +98,8 @@ def simulate(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = F
                         f"{s['drag_law']['sizing_coefficient_N_s2_per_m2']:.4g} N*s^2/m^2 at "
                         f"{s['drag_law']['sizing_pipe_radius_m']:.4g} m; A k_B ratio "
                         f"{s['drag_law']['radius_ratio']:.4g})"] if s.get("drag_law") else []),
-                     f"driver {drv['name']}: {drv['max_continuous_current_A']:.3g} A continuous per channel (the RMS limit)"
+                     f"driver {drv['name']}: {drv['max_continuous_current_A']:.3g} A continuous per channel "
+                     "(the RMS limit)"
                      + (f", {drv['peak_current_repetitive_A']:.3g} A repetitive peak (the peak limit)"
                         if drv.get("peak_current_repetitive_A") is not None else " (also the peak limit)"),
                      ""]
