@@ -277,8 +277,9 @@ def test_paper_scenarios_run_at_both_supplies(paper_loop, paper_runs):
     for name in ungated:
         assert not names[name].passed, name
         assert name == "exp-2" or "NOT GATED" in names[name].scenario.source
-    assert integrator["rtol"] == config.simulation.rtol
-    assert integrator["method"] == "RK45" and integrator["method_requested"] == "auto"
+    # the frictionless, quasi-static plant: the fixed-step RK4, one 5 ms step per sample (tests/sim_fixed_step_test.py)
+    assert integrator["method"] == "RK4" and integrator["method_requested"] == "auto"
+    assert integrator["fixed_step_s"] == config.simulation.fixed_step == 5e-3
 
 
 def test_paper_scenarios_pass(paper_runs):

@@ -329,9 +329,14 @@ class Criteria(Section):
 class Simulation(Section):
     """Integrator settings of the closed-loop simulation (recorded in the output)."""
 
-    method: Literal["auto", "RK45", "DOP853", "Radau", "BDF", "LSODA"] = Field(
-        default="auto", description="solve_ivp method; 'auto': RK45, or Radau when the lateral wheel friction "
-        "(dynamics.lateral_friction) makes the tilt rates stiff (docs/model.md, section 7b)")
+    method: Literal["auto", "RK4", "RK45", "DOP853", "Radau", "BDF", "LSODA"] = Field(
+        default="auto", description="integrator: 'RK4' the fixed-step classic Runge-Kutta (step fixed_step), the "
+        "others solve_ivp methods; 'auto': RK4, Radau when the lateral wheel friction (dynamics.lateral_friction) "
+        "makes the tilt rates stiff (docs/model.md, section 7b), RK45 with the dynamic motor electrics")
+    fixed_step: Qty("time", gt=0, le=0.1, doc="largest step of the fixed-step RK4; each control sample takes "
+                    "ceil(T_s / fixed_step) equal steps, more when the plant's fastest mode needs them "
+                    "(|lambda| h <= 2; tests/sim_fixed_step_test.py and docs/control.md give the error against "
+                    "RK45)") = 5e-3
     rtol: Qty("dimensionless", gt=0, le=0.1, doc="relative tolerance of the integrator") = 1e-6
     atol: Qty("dimensionless", gt=0, le=0.1, doc="absolute tolerance of the integrator (SI state units)") = 1e-8
     rate_atol: Qty("dimensionless", gt=0, le=0.1,

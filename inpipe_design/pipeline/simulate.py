@@ -206,6 +206,7 @@ def build_setup(config: DesignConfig, *, drag: DragResult | None, dynamics: Dyna
         encoder_timeout=enc.timeout,
         inclination=config.pipe.inclination,
         method=sim.method,
+        fixed_step=sim.fixed_step,
         rtol=sim.rtol,
         atol=sim.atol,
         rate_atol=sim.rate_atol,

@@ -39,10 +39,12 @@ from inpipe_design.sim.disturbance import BatchDisturbances
 from inpipe_design.sim.plant import DragLaw, MechanicalModel, MotorElectrics, drag_fluctuation
 
 __all__ = ["SimSetup", "RunBatch", "BatchTrace", "SampledController", "simulate_batch", "resolve_method",
-           "IMPLICIT_METHODS", "reference_velocity", "reference_tilt"]
+           "IMPLICIT_METHODS", "FIXED_STEP_METHODS", "substeps_per_sample", "fastest_mode", "RK4_STABILITY_LIMIT", "reference_velocity", "reference_tilt"]
 
 #: solve_ivp methods that use a Jacobian (stiff solvers).
 IMPLICIT_METHODS = ("Radau", "BDF", "LSODA")
+#: Fixed-step methods, integrated here (not by solve_ivp): the classic fourth-order Runge-Kutta.
+FIXED_STEP_METHODS = ("RK4",)
 
 
 @dataclass(frozen=True)
@@ -70,6 +72,7 @@ class SimSetup:
     encoder_timeout: float
     inclination: float = 0.0
     method: str = "RK45"
+    fixed_step: float = 5e-3
     rtol: float = 1e-6
     atol: float = 1e-8
     rate_atol: float = 1e-5
@@ -160,10 +163,42 @@ def _body_rate(phi_rate, psi, psi_rate):
 
 
 def resolve_method(setup: SimSetup) -> str:
-    """The solve_ivp method of ``setup``: ``auto`` -> Radau for stiff mechanics (``mechanics.stiff``), else RK45."""
+    """The integrator of ``setup``: ``auto`` -> Radau for stiff mechanics (``mechanics.stiff``), RK45 with the
+    dynamic motor electrics (the armature's L / R_a, tens of microseconds, needs the error control), else the
+    fixed-step RK4 (its step ``fixed_step`` is justified by tests/sim_fixed_step_test.py, docs/control.md)."""
     if setup.method != "auto":
         return setup.method
-    return "Radau" if getattr(setup.mechanics, "stiff", False) else "RK45"
+    if getattr(setup.mechanics, "stiff", False):
+        return "Radau"
+    return "RK45" if setup.motors.model == "dynamic" else "RK4"
+
+
+#: Largest |lambda| h of the fixed-step RK4 (its stability interval on the negative real axis ends at 2.785).
+RK4_STABILITY_LIMIT = 2.0
+
+
+def substeps_per_sample(setup: SimSetup, fastest_mode: float = 0.0) -> int:
+    """Fixed steps per controller sample: the sample time over ``fixed_step``, rounded up (the zero-order hold
+    changes the voltages at the samples only, so each step lies inside one sample), and at least
+    T_s |lambda|_max / :data:`RK4_STABILITY_LIMIT` for the plant's fastest mode ``fastest_mode`` [1/s]."""
+    by_step = math.ceil(setup.sample_time / setup.fixed_step - 1e-9)
+    by_mode = math.ceil(setup.sample_time * fastest_mode / RK4_STABILITY_LIMIT - 1e-9) if fastest_mode > 0 else 1
+    return max(1, by_step, by_mode)
+
+
+def fastest_mode(rhs, y: np.ndarray, runs: int, n_state: int) -> float:
+    """Largest |eigenvalue| [1/s] of the plant's Jacobian over the runs at the state ``y`` (B, n_state), the
+    voltages held: forward differences, one batch evaluation per state (the runs are independent)."""
+    y = np.asarray(y, float)
+    f0 = rhs(0.0, y.ravel()).reshape(runs, n_state)
+    blocks = np.empty((runs, n_state, n_state))
+    for j in range(n_state):
+        step = 1e-7 * np.maximum(1.0, np.abs(y[:, j]))
+        shifted = y.copy()
+        shifted[:, j] += step
+        blocks[:, :, j] = (rhs(0.0, shifted.ravel()).reshape(runs, n_state) - f0) / step[:, None]
+    blocks = blocks[np.all(np.isfinite(blocks), axis=(1, 2))]
+    return float(np.max(np.abs(np.linalg.eigvals(blocks)))) if len(blocks) else 0.0
 
 
 def _solver_options(method: str, setup: SimSetup, runs: int, n_state: int) -> dict:
@@ -311,7 +346,11 @@ def simulate_batch(setup: SimSetup, runs: RunBatch, *, open_loop: bool = False) 
     ts = setup.sample_time
     steps = int(round(runs.duration / ts))
     method = resolve_method(setup)
-    solver_options = _solver_options(method, setup, B, n_state)
+    fixed_steps = 0
+    if method in FIXED_STEP_METHODS and motors.model == "dynamic":
+        raise ValueError("the fixed-step RK4 cannot carry the dynamic motor electrics (L / R_a is far below any "
+                         "sensible step): use simulation.method RK45 or Radau, or motor_electrics quasi_static")
+    solver_options = _solver_options(method, setup, B, n_state) if not fixed_steps else {}
 
     y = np.zeros((B, n_state))
     y[:, 1], y[:, 2] = runs.phi0, runs.psi0
@@ -382,6 +421,13 @@ def simulate_batch(setup: SimSetup, runs: RunBatch, *, open_loop: bool = False) 
     if jacobian is not None:
         solver_options["jac"] = jacobian
     first_step = ts  # try the whole sample first; the error control shortens it when needed
+    mode = 0.0
+    if method in FIXED_STEP_METHODS:
+        # the step is fixed, so its stability is checked once, at the start (the upright press is the stiffest)
+        mode = fastest_mode(rhs, y, B, n_state)
+        fixed_steps = substeps_per_sample(setup, mode)
+        lost_now[:] = False  # a shifted state at the domain's edge is not the run's
+        nfev += n_state + 1
     for k in range(steps + 1):
         t = k * ts
         q, qd = y[:, 0:3], y[:, 3:6]
@@ -419,18 +465,22 @@ def simulate_batch(setup: SimSetup, runs: RunBatch, *, open_loop: bool = False) 
 
         voltage = loop.command(k, t, x2_hat, wheel_speed)
         previous_qd = qd.copy()
-        if jacobian is not None:
-            jacobian.new_sample()
-        solution = solve_ivp(rhs, (t, t + ts), y.ravel(), method=method, rtol=setup.rtol,
-                             first_step=min(first_step, (t + ts) - t), **solver_options)
-        if not solution.success:
-            raise RuntimeError(f"integration failed at t = {t:.4g} s: {solution.message} (rtol {setup.rtol:g}, "
-                               f"atol {setup.atol:g})")
-        nfev += solution.nfev
-        njev += 0 if jacobian is not None else getattr(solution, "njev", 0)
-        if len(solution.t) > 1:
-            first_step = min(ts, float(np.diff(solution.t)[-1]) * 1.5)
-        new_y = solution.y[:, -1].reshape(B, n_state)
+        if fixed_steps:
+            new_y = _rk4(rhs, t, y.ravel(), ts / fixed_steps, fixed_steps).reshape(B, n_state)
+            nfev += 4 * fixed_steps
+        else:
+            if jacobian is not None:
+                jacobian.new_sample()
+            solution = solve_ivp(rhs, (t, t + ts), y.ravel(), method=method, rtol=setup.rtol,
+                                 first_step=min(first_step, (t + ts) - t), **solver_options)
+            if not solution.success:
+                raise RuntimeError(f"integration failed at t = {t:.4g} s: {solution.message} (rtol "
+                                   f"{setup.rtol:g}, atol {setup.atol:g})")
+            nfev += solution.nfev
+            njev += 0 if jacobian is not None else getattr(solution, "njev", 0)
+            if len(solution.t) > 1:
+                first_step = min(ts, float(np.diff(solution.t)[-1]) * 1.5)
+            new_y = solution.y[:, -1].reshape(B, n_state)
         lost = lost_now | ~np.all(np.isfinite(new_y), axis=1)
         if np.any(lost & alive):
             lost_time[lost & alive] = t + ts
@@ -446,6 +496,9 @@ def simulate_batch(setup: SimSetup, runs: RunBatch, *, open_loop: bool = False) 
         njev += jacobian.computed
     arrays = {key: np.asarray(value) for key, value in record.items()}
     integrator = {"method": method, "method_requested": setup.method, "rtol": setup.rtol, "atol": setup.atol,
+                  "fixed_step_s": ts / fixed_steps if fixed_steps else None,
+                  "steps_per_sample": fixed_steps or None,
+                  "fastest_mode_per_s": mode if fixed_steps else None,
                   "rate_atol": max(setup.atol, setup.rate_atol) if method in IMPLICIT_METHODS else setup.atol,
                   "stiff_mechanics": bool(getattr(mech, "stiff", False)), "sample_time_s": ts,
                   "motor_electrics": motors.model, "rhs_evaluations": int(nfev), "jacobian_evaluations": int(njev),
@@ -454,6 +507,21 @@ def simulate_batch(setup: SimSetup, runs: RunBatch, *, open_loop: bool = False) 
                   "computation_delay_samples": int(setup.computation_delay)}
     integrator["runs_lost"] = int(np.sum(~alive))
     return BatchTrace(integrator=integrator, lost_time=lost_time, **arrays)
+
+
+def _rk4(rhs, t: float, y: np.ndarray, h: float, steps: int) -> np.ndarray:
+    """``steps`` classic fourth-order Runge-Kutta steps of size ``h`` [s] from (t, y): the fixed-step integrator.
+
+    Every run of the batch takes the same steps, so a run's result does not depend on the others in its batch
+    (the adaptive methods share one step-size control across the batch)."""
+    for j in range(steps):
+        tj = t + j * h
+        k1 = rhs(tj, y)
+        k2 = rhs(tj + h / 2, y + (h / 2) * k1)
+        k3 = rhs(tj + h / 2, y + (h / 2) * k2)
+        k4 = rhs(tj + h, y + h * k3)
+        y = y + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
+    return y
 
 
 def reference_velocity(trace: BatchTrace, runs: RunBatch, acceleration: float) -> np.ndarray:
