@@ -3,7 +3,10 @@
 Workload: a Monte Carlo of the paper design (configs/paper.yaml) over initial tilts phi0, psi0 ~ U(+/-range),
 desired velocity 0.2 m/s, 10 s each, dry pipe (experiment conditions).
 
-* batch: every run in one vectorized closed loop (``inpipe_design.sim.batch.monte_carlo``);
+* batch: every run in one vectorized closed loop (``inpipe_design.sim.batch.monte_carlo``), with the design's
+  integrator (``simulation.method: auto``: the fixed-step RK4, one 5 ms step per sample) and, measured in the same
+  run as the baseline, with the adaptive RK45 at rtol 1e-6 the batch used before (issue 14 item 3: target the RK4
+  batch at most 1/3 of the RK45 batch);
 * per-run loop: the same closed loop (sensors, observer, discrete controller) one run at a time, i.e. one
   ``solve_ivp`` per sample per run; timed on ``--loop-runs`` runs and scaled to the batch size;
 * python-control: ``control.input_output_response`` of a ``control.nlsys`` of the same plant and controller,
@@ -76,6 +79,7 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=10.0)
     parser.add_argument("--range-deg", type=float, default=10.0)
     parser.add_argument("--workers", type=int, default=2, help="processes for the batch (each one vectorized)")
+    parser.add_argument("--skip-loop", action="store_true", help="skip the per-run loop and python-control")
     args = parser.parse_args()
 
     config = load_config()
@@ -83,13 +87,31 @@ def main() -> None:
     crit = config.criteria
     tilt = math.radians(args.range_deg)
 
-    start = time.perf_counter()
-    cpu_before = _cpu_seconds()
-    result = monte_carlo_design(config, runs=args.runs, phi_range=tilt, psi_range=tilt, velocity=0.2,
-                                duration=args.duration, drag_enabled=False, workers=args.workers)
-    batch_time = time.perf_counter() - start
-    batch_cpu = _cpu_seconds() - cpu_before
+    def batch(design):
+        start = time.perf_counter()
+        cpu_before = _cpu_seconds()
+        result = monte_carlo_design(design, runs=args.runs, phi_range=tilt, psi_range=tilt, velocity=0.2,
+                                    duration=args.duration, drag_enabled=False, workers=args.workers)
+        return result, time.perf_counter() - start, _cpu_seconds() - cpu_before
+
+    adaptive, adaptive_time, adaptive_cpu = batch(load_config(None, ["simulation.method=RK45"]))
+    result, batch_time, batch_cpu = batch(config)
     entry = result.column("band_entry_time_s")
+    adaptive_entry = adaptive.column("band_entry_time_s")
+    both = np.isfinite(entry) & np.isfinite(adaptive_entry)
+    print(f"closed loop, {args.duration:g} s per run, {args.runs} runs, tilts U(+/-{args.range_deg:g} deg), "
+          f"electrics {setup.motors.model}, {args.workers} process(es), each one vectorized batch")
+    print(f"  batch, adaptive RK45 rtol {setup.rtol:g} (baseline)  {adaptive_time:8.2f} s wall  "
+          f"{adaptive_cpu:8.2f} s CPU")
+    print(f"  batch, {resolve_method(setup)} {setup.fixed_step * 1e3:g} ms fixed step       {batch_time:8.2f} s wall  "
+          f"{batch_cpu:8.2f} s CPU")
+    print(f"  ratio fixed / adaptive: wall {batch_time / adaptive_time:.3f}, CPU {batch_cpu / adaptive_cpu:.3f} "
+          f"(target <= 0.333); load average now {os.getloadavg()[0]:.1f}")
+    print(f"  band entry, fixed vs adaptive: largest difference "
+          f"{np.max(np.abs(entry[both] - adaptive_entry[both])) if both.any() else math.nan:.3g} s over "
+          f"{both.sum()} runs; entering: {np.isfinite(entry).sum()} / {np.isfinite(adaptive_entry).sum()}")
+    if args.skip_loop:
+        return
 
     rng = np.random.default_rng(1)
     tilts = rng.uniform(-tilt, tilt, (args.loop_runs, 2))
@@ -103,13 +125,7 @@ def main() -> None:
 
     loop_total = loop_per_run * args.runs
     control_total = control_per_run * args.runs
-    print(f"closed loop, {args.duration:g} s per run, {args.runs} runs, tilts U(+/-{args.range_deg:g} deg), "
-          f"integrator {resolve_method(setup)} rtol {setup.rtol:g}, electrics {setup.motors.model}")
-    print(f"  batch mode              {batch_time:8.2f} s  ({batch_time / args.runs * 1e3:.2f} ms per run, "
-          f"{args.workers} process(es), each one vectorized batch; includes pool start-up)")
-    print(f"                          {batch_cpu:8.2f} s CPU in all processes: {batch_cpu / args.workers:.1f} s wall "
-          f"on {args.workers} free cores; load average now {os.getloadavg()[0]:.1f}")
-    print(f"  per-run solve_ivp loop  {loop_total:8.2f} s  (measured {loop_per_run:.3f} s per run on "
+    print(f"  per-run loop            {loop_total:8.2f} s  (measured {loop_per_run:.3f} s per run on "
           f"{args.loop_runs} runs)   ratio loop / batch = {loop_total / batch_time:.1f}")
     print(f"  python-control          {control_total:8.2f} s  (measured {control_per_run:.3f} s per run, "
           f"continuous, ideal sensors)   ratio python-control / batch = {control_total / batch_time:.1f}")

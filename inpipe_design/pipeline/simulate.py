@@ -46,7 +46,8 @@ from inpipe_design.sim.metrics import RunMetrics, run_metrics
 from inpipe_design.sim.plant import DragLaw, MotorElectrics
 from inpipe_design.verify.simulate import scenario_margins
 
-__all__ = ["SIMULATE_CONFIG_KEYS", "ScenarioResult", "SimulationResult", "build_setup", "drag_law", "drag_at_radius",
+__all__ = ["SIMULATE_CONFIG_KEYS", "ScenarioGroup", "scenario_groups",
+           "ScenarioResult", "SimulationResult", "build_setup", "drag_law", "drag_at_radius",
            "DragAtRadius", "run_simulate", "simulate_scenarios", "sensors_section", "supply_limits",
            "pulses_per_wheel_turn"]
 
@@ -358,6 +359,36 @@ def _full_trace_of(trace: BatchTrace, b: int, v_ref: np.ndarray, tilt_ref: np.nd
     }
 
 
+@dataclass(frozen=True)
+class ScenarioGroup:
+    """Scenarios that integrate as one batch: their indices, the closed loop and the runs (:func:`scenario_groups`)."""
+
+    indices: list[int]
+    setup: SimSetup
+    batch: RunBatch
+    label: str
+    where: str
+
+
+def scenario_groups(config: DesignConfig, setup: SimSetup, scenarios: list[Scenario], *,
+                    dynamics: DynamicsResult | None = None, drag: DragResult | None = None) -> list[ScenarioGroup]:
+    """The batches :func:`simulate_scenarios` integrates, in its order: scenarios grouped by duration, pipe
+    radius, inclination and tilt reference, each with its closed loop (:func:`scenario_setup`) and runs."""
+    by_key: dict[tuple, list[int]] = {}
+    for index, s in enumerate(scenarios):
+        by_key.setdefault(_scenario_key(config, s), []).append(index)
+        _check_turbulence(s, index, setup.sample_time)
+    groups = []
+    for key, indices in by_key.items():
+        where = f"scenarios ({scenarios[indices[0]].name})"
+        group_setup = scenario_setup(config, setup, key, dynamics=dynamics, drag=drag, where=where)
+        batch = scenario_batch([scenarios[i] for i in indices], group_setup)
+        names = [scenarios[i].name for i in indices]
+        label = f"{len(names)} scenario{'s' if len(names) != 1 else ''} ({', '.join(names)})"
+        groups.append(ScenarioGroup(indices, group_setup, batch, label, where))
+    return groups
+
+
 def simulate_scenarios(config: DesignConfig, setup: SimSetup, scenarios: list[Scenario], *,
                        open_loop: bool = False, dynamics: DynamicsResult | None = None,
                        drag: DragResult | None = None, engine=None) -> tuple[list[ScenarioResult], dict]:
@@ -373,16 +404,9 @@ def simulate_scenarios(config: DesignConfig, setup: SimSetup, scenarios: list[Sc
     driver = motor_driver(config)
     results: list[ScenarioResult | None] = [None] * len(scenarios)
     integrator: dict = {}
-    by_key: dict[tuple, list[int]] = {}
-    for index, s in enumerate(scenarios):
-        by_key.setdefault(_scenario_key(config, s), []).append(index)
-        _check_turbulence(s, index, setup.sample_time)
-    for key, indices in by_key.items():
-        where = f"scenarios ({scenarios[indices[0]].name})"
-        group_setup = scenario_setup(config, setup, key, dynamics=dynamics, drag=drag, where=where)
-        batch = scenario_batch([scenarios[i] for i in indices], group_setup)
-        names = [scenarios[i].name for i in indices]
-        label = f"{len(names)} scenario{'s' if len(names) != 1 else ''} ({', '.join(names)})"
+    for group in scenario_groups(config, setup, scenarios, dynamics=dynamics, drag=drag):
+        indices, group_setup, batch, label, where = (group.indices, group.setup, group.batch, group.label,
+                                                     group.where)
         try:
             with sim_progress.stage(label, float(batch.duration)):
                 trace = engine(group_setup, batch, open_loop=open_loop)

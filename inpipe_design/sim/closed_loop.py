@@ -1,13 +1,17 @@
 """Closed-loop simulation of a batch of runs: plant + sensors + observer + discrete controller (Fig. 12).
 
-The continuous plant is integrated with ``scipy.integrate.solve_ivp`` (method and tolerances recorded)
-over each controller sample interval, with the motor voltages held (zero-order hold). All runs of a batch
-are stacked into one state vector, so one call advances every run: that is the batch mode (the runs share
-the step-size control, which the tolerances make safe). Per-run state: q = (x, phi, psi), qdot, the wheel
-angles theta (for the encoders) and, with dynamic electrics, the motor currents.
+The continuous plant is integrated over each controller sample interval with the motor voltages held
+(zero-order hold), by the fixed-step RK4 here or by ``scipy.integrate.solve_ivp`` (method and tolerances
+recorded). All runs of a batch are stacked into one state vector, so one call advances every run: that is the
+batch mode (with solve_ivp the runs share the step-size control, which the tolerances make safe; the fixed step is
+the same for every run, so a run's result does not depend on its batch). Per-run state: q = (x, phi, psi), qdot,
+the wheel angles theta (for the encoders) and, with dynamic electrics, the motor currents.
 
-Integrator (``SimSetup.method``): ``auto`` is RK45, or Radau when the mechanics says it is stiff (the lateral
-wheel-wall friction: damping mu N / v_reg on the tilt rates, eigenvalues near -2e4 1/s; docs/model.md, 7b).
+Integrator (``SimSetup.method``): ``auto`` is the fixed-step RK4, RK45 with the dynamic motor electrics, or
+Radau when the mechanics says it is stiff (the lateral wheel-wall friction: damping mu N / v_reg on the tilt
+rates, eigenvalues near -2e4 1/s; docs/model.md, 7b). RK4 takes ceil(T_s / ``fixed_step``) equal steps per
+sample, more if the plant's fastest mode at the start (a finite-difference Jacobian) needs |lambda| h <= 2
+(docs/control.md, "Fixed-step integrator").
 Radau and BDF get a block-diagonal finite-difference Jacobian (the runs are independent: it costs one evaluation
 per state of a run, not per state of the batch) that is kept from one sample to the next, LSODA the band of the
 blocks; the implicit methods take ``rate_atol`` on the rates.
@@ -39,7 +43,8 @@ from inpipe_design.sim.disturbance import BatchDisturbances
 from inpipe_design.sim.plant import DragLaw, MechanicalModel, MotorElectrics, drag_fluctuation
 
 __all__ = ["SimSetup", "RunBatch", "BatchTrace", "SampledController", "simulate_batch", "resolve_method",
-           "IMPLICIT_METHODS", "FIXED_STEP_METHODS", "substeps_per_sample", "fastest_mode", "RK4_STABILITY_LIMIT", "reference_velocity", "reference_tilt"]
+           "IMPLICIT_METHODS", "FIXED_STEP_METHODS", "substeps_per_sample", "fastest_mode",
+           "RK4_STABILITY_LIMIT", "reference_velocity", "reference_tilt"]
 
 #: solve_ivp methods that use a Jacobian (stiff solvers).
 IMPLICIT_METHODS = ("Radau", "BDF", "LSODA")
