@@ -2,7 +2,8 @@
 
 :func:`run_steps_batch` is the entry for sweeps and optimizer populations. The algebraic steps run vectorized
 over the points (numpy broadcasting; the spring's radius searches on a shared grid with a batched Brent
-refinement, ``calc.spring_batch``); every other step (pid, dynamics, lqr, simulate) runs point by point through
+refinement, ``calc.spring_batch``); the simulate step integrates the runs of every point together, in stacked
+closed loops (``pipeline.simulate_points``); every other step (pid, dynamics, lqr) runs point by point through
 the registry, as ``run_step`` does. Each point gets the same :class:`~inpipe_design.pipeline.result.StepResult`
 as the scalar path: the same typed payload, the same summary (the JSON), the same margins (from the same
 ``verify`` functions) and calculation steps; ``tables`` and ``figures`` are left empty (the CSV files and plots
@@ -426,5 +427,12 @@ def _motor_batch(configs: list[DesignConfig], done: list[dict], memos: list[dict
             for c, d, m in zip(configs, done, memos, strict=True)]
 
 
+def _simulate_batch(configs: list[DesignConfig], done: list[dict], memos: list[dict]) -> list:
+    # every point's scenarios in stacked closed loops (pipeline.simulate_points)
+    from inpipe_design.pipeline.simulate_points import simulate_points
+
+    return simulate_points(configs, done)
+
+
 _BATCH: dict[str, _BatchStep] = {"drag": _drag_batch, "spring": _spring_batch, "battery": _battery_batch,
-                                 "motor": _motor_batch}
+                                 "motor": _motor_batch, "simulate": _simulate_batch}

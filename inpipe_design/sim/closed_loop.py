@@ -518,13 +518,17 @@ def _rk4(rhs, t: float, y: np.ndarray, h: float, steps: int) -> np.ndarray:
     """``steps`` classic fourth-order Runge-Kutta steps of size ``h`` [s] from (t, y): the fixed-step integrator.
 
     Every run of the batch takes the same steps, so a run's result does not depend on the others in its batch
-    (the adaptive methods share one step-size control across the batch)."""
+    (the adaptive methods share one step-size control across the batch). The last stage reads the inputs just
+    inside the step (at t + h (1 - 1e-9)): a disturbance that switches at a step's end (a torque step or a flow
+    step starting at a sample) belongs to the next step, as its zero-order hold does; one that switches inside a
+    step is integrated with an error of the order of the step."""
+    end = 1.0 - 1e-9
     for j in range(steps):
         tj = t + j * h
         k1 = rhs(tj, y)
         k2 = rhs(tj + h / 2, y + (h / 2) * k1)
         k3 = rhs(tj + h / 2, y + (h / 2) * k2)
-        k4 = rhs(tj + h, y + h * k3)
+        k4 = rhs(tj + h * end, y + h * k3)
         y = y + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
     return y
 

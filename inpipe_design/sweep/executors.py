@@ -21,7 +21,7 @@ from inpipe_design.errors import ConfigError
 from inpipe_design.sweep.evaluate import SweepContext, evaluate_chunk
 from inpipe_design.sweep.points import SweepPoint
 
-__all__ = ["BATCH_CHUNK", "EXECUTORS", "Executor", "chunked", "default_chunk_size", "run_chunks", "local_workers"]
+__all__ = ["BATCH_CHUNK", "SIMULATION_CHUNK", "EXECUTORS", "Executor", "chunked", "default_chunk_size", "run_chunks", "local_workers"]
 
 Executor = Literal["serial", "processes", "dask"]
 EXECUTORS: tuple[str, ...] = ("serial", "processes", "dask")
@@ -44,14 +44,21 @@ def local_workers(workers: int | None) -> int:
 #: Points per chunk of a sweep whose steps all have a batched entry (``pipeline.batch.BATCH_STEPS``): a chunk is
 #: one vectorized batch, large enough that the per-batch numpy overhead is small against the per-point work.
 BATCH_CHUNK = 256
+#: Points per chunk of a sweep with the simulation: their runs integrate as one stacked closed loop
+#: (``pipeline.simulate_points``); 64 x the scenarios per point keeps the batch's arrays in the cache-friendly range.
+SIMULATION_CHUNK = 64
 
 
-def default_chunk_size(points: int, workers: int, *, batched: bool = False) -> int:
+def default_chunk_size(points: int, workers: int, *, batched: bool = False, simulated: bool = False) -> int:
     """About 8 chunks per worker (load balance) but at most 64 points each (progress, store writes).
 
     ``batched`` (every step of the sweep has a vectorized entry): about 4 chunks per worker, at most
-    :data:`BATCH_CHUNK` points each; serially (one worker) chunks of :data:`BATCH_CHUNK`.
+    :data:`BATCH_CHUNK` points each; serially (one worker) chunks of :data:`BATCH_CHUNK`. ``simulated`` (the sweep
+    runs the simulation, which integrates a chunk's points together): one chunk per worker, at most
+    :data:`SIMULATION_CHUNK` points.
     """
+    if simulated:
+        return max(1, min(SIMULATION_CHUNK, -(-points // max(1, workers))))
     if batched:
         return BATCH_CHUNK if workers <= 1 else max(1, min(BATCH_CHUNK, points // (workers * 4) or 1))
     return max(1, min(64, points // (workers * 8) or 1))

@@ -112,10 +112,14 @@ def run_sweep(plan: SweepPlan, out: Path, *, executor: str = "serial", workers: 
                     todo = todo[1:]
                     if rows[0]["feasible"]:
                         break
-            # Sweeps of batched steps only run in vectorized chunks; others one point per chunk serially.
-            batched = all(step in BATCH_STEPS for step in steps_with_needs(plan.steps))
-            size = chunk_size or (default_chunk_size(len(todo), n_workers if parallel else 1, batched=batched)
-                                  if parallel or batched else 1)
+            # Sweeps of batched steps only run in vectorized chunks, and so do sweeps with the simulation (their
+            # points' runs integrate together); others one point per chunk serially.
+            chain = steps_with_needs(plan.steps)
+            batched = all(step in BATCH_STEPS for step in chain)
+            simulated = "simulate" in chain
+            size = chunk_size or (default_chunk_size(len(todo), n_workers if parallel else 1, batched=batched,
+                                                     simulated=simulated)
+                                  if parallel or batched or simulated else 1)
             if todo:
                 for rows in run_chunks(context, chunked(todo, size), executor, workers=workers,
                                        scheduler=scheduler, client=client):
