@@ -8,7 +8,12 @@ Three workloads:
 * ``spring``: the spring step and its power upstream (drag) over a friction x mass x flow-speed grid;
   also extrapolates (or with ``--full`` runs) the 10,000-point sweep;
 * ``design``: every registered step (with the simulation once it is registered), a small Monte Carlo
-  on the initial tilt; skipped when no simulation step is registered yet.
+  on the initial tilt; skipped when no simulation step is registered yet;
+* ``stacked`` (issue 14 item 3, ``--only-stacked``): a 64-point Monte Carlo of the full design including the
+  simulation (friction, mass, spring stiffness and the initial tilt drawn, one 10 s scenario a point), serial, as a
+  ratio to a 1-point sweep of the same spec in the same run (target <= 8x): the points' runs integrate together
+  in stacked closed loops (``pipeline.simulate_points``); ``--stacked-scalar`` also times the 64 points one at a
+  time (the scalar path) for the speed-up.
 
 Wall times include starting the pool / cluster and warming the caches, as a user sees them. Run:
 ``python benchmarks/sweep_bench.py [--points N] [--workers W] [--full] [--batch-points N] [--only-batch]``.
@@ -127,6 +132,45 @@ def _design_spec(points: int) -> str:
         """)
 
 
+def _stacked_spec(points: int) -> str:
+    return textwrap.dedent(f"""
+        name: bench-stacked
+        steps: [design]
+        set:
+          scenarios:
+            - {{name: bench, drag: none, phi0: "0 deg", psi0: "0 deg", velocity: "0.2 m/s", duration: "10 s"}}
+        montecarlo:
+          samples: {points}
+          seed: 3
+          method: latin_hypercube
+          vary:
+            pipe.friction_coefficient: {{uniform: {{low: 0.6, high: 0.9}}}}
+            robot.mass: {{uniform: {{low: "1.8 kg", high: "2.2 kg"}}}}
+            spring.stiffness: {{uniform: {{low: "42 kN/m", high: "50 kN/m"}}}}
+            scenarios.0.phi0: {{uniform: {{low: "-8 deg", high: "8 deg"}}}}
+            scenarios.0.psi0: {{uniform: {{low: "-8 deg", high: "8 deg"}}}}
+        """)
+
+
+def _stacked_bench(points: int, scalar: bool) -> dict[str, float]:
+    """The N-point Monte Carlo of the full design (stacked simulation) against its 1-point sweep, same run."""
+    _timed_sweep(_plan(_stacked_spec(1)))  # the symbolic model and first-use imports out of the timing
+    one_wall, one_cpu, _ = _timed_sweep(_plan(_stacked_spec(1)))
+    wall, cpu, evaluated = _timed_sweep(_plan(_stacked_spec(points)))
+    print(f"\nfull design incl. the simulation, {evaluated}-point Monte Carlo (one 10 s scenario a point), serial")
+    print(f"  1-point sweep: wall {one_wall:.2f} s, cpu {one_cpu:.2f} s")
+    print(f"  {evaluated}-point sweep (stacked simulation): wall {wall:.2f} s = {wall / one_wall:.2f}x the 1-point "
+          f"sweep (target <= 8x); cpu {cpu:.2f} s = {cpu / one_cpu:.2f}x")
+    out = {"one_wall_s": one_wall, "one_cpu_s": one_cpu, "wall_s": wall, "cpu_s": cpu,
+           "ratio_wall": wall / one_wall, "ratio_cpu": cpu / one_cpu}
+    if scalar:
+        s_wall, s_cpu, _ = _timed_sweep(_plan(_stacked_spec(points)), chunk_size=1)
+        print(f"  the same {evaluated} points one at a time (scalar path): wall {s_wall:.2f} s, cpu {s_cpu:.2f} s "
+              f"-> stacked speed-up {s_cpu / cpu:.2f}x (cpu)")
+        out["scalar_cpu_s"] = s_cpu
+    return out
+
+
 def _time(plan, executor: str, workers: int) -> tuple[float, int]:
     folder = Path(tempfile.mkdtemp(prefix=f"sweep-bench-{executor}-"))
     try:
@@ -179,7 +223,15 @@ def main() -> None:
     parser.add_argument("--scalar-points", type=int, default=200,
                         help="points of the scalar-path sample the batch is compared with (default 200)")
     parser.add_argument("--only-batch", action="store_true", help="run only the batched power-chain sweep")
+    parser.add_argument("--stacked-points", type=int, default=64, help="points of the stacked-simulation sweep")
+    parser.add_argument("--only-stacked", action="store_true", help="run only the stacked-simulation sweep")
+    parser.add_argument("--stacked-scalar", action="store_true",
+                        help="also time the stacked sweep's points one at a time")
     args = parser.parse_args()
+
+    if args.only_stacked:
+        _stacked_bench(args.stacked_points, args.stacked_scalar)
+        return
 
     _batch_bench(args.batch_points, args.scalar_points)
     if args.only_batch:

@@ -65,10 +65,10 @@ def test_stacked_points_equal_the_scalar_step(configs, upstream):
         assert got.keys() == want.keys()
         for name in want:
             for key, value in want[name].items():
-                if isinstance(value, float) and math.isfinite(value):
-                    assert got[name][key] == pytest.approx(value, rel=1e-9, abs=1e-12), (name, key)
+                if isinstance(value, float | int | list | tuple) and not isinstance(value, bool):
+                    assert got[name][key] == pytest.approx(value, rel=1e-9, abs=1e-12, nan_ok=True), (name, key)
                 else:
-                    assert got[name][key] == value or (value != value and got[name][key] != got[name][key])
+                    assert got[name][key] == value, (name, key)
         # the runs of this point were integrated with the others: the recorded batch says so
         assert result.summary["integrator"]["stacked_batch_size"] > result.summary["integrator"]["batch_size"]
 

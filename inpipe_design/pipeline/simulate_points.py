@@ -24,9 +24,9 @@ from inpipe_design.errors import ConfigError
 from inpipe_design.pipeline.result import StepResult
 from inpipe_design.pipeline.simulate import build_setup, run_simulate, scenario_groups
 from inpipe_design.sim.closed_loop import BatchTrace, RunBatch, SimSetup, simulate_batch
-from inpipe_design.sim.stack import shared_key, stack_setups
+from inpipe_design.sim.stack import SHARED_FIELDS, stack_setups
 
-__all__ = ["simulate_points", "concat_runs", "take_runs"]
+__all__ = ["simulate_points", "concat_runs", "take_runs", "shared_key"]
 
 _NEEDS = ("drag", "dynamics", "lqr", "pid", "battery")
 
@@ -60,6 +60,14 @@ def take_runs(trace: BatchTrace, runs: slice) -> BatchTrace:
     integrator = dict(trace.integrator, stacked_batch_size=trace.integrator.get("batch_size"),
                       batch_size=runs.stop - runs.start)
     return dataclasses.replace(trace, integrator=integrator, **changes)
+
+
+def shared_key(setup: SimSetup) -> tuple:
+    """What the setups of one stacked batch must share (``sim.stack``), as a key to pool them by."""
+    gains = setup.pid_gains
+    return (*(repr(getattr(setup, name)) for name in SHARED_FIELDS), setup.motors.model, setup.A2 is None,
+            setup.B2 is None, gains.sample_time, repr(getattr(gains, "anti_windup", None)),
+            tuple(sorted(setup.voltage_limits or ())), getattr(getattr(setup.mechanics, "model", None), "key", None))
 
 
 class _Replay:
