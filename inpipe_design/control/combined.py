@@ -108,6 +108,11 @@ def ramp_reference(t, desired_velocity, acceleration):
     return np.where(duration > 0, desired * 0.5 * (1.0 - np.cos(np.pi * phase)), desired)
 
 
+def _wheel_axis(value, shape: tuple[int, ...]):
+    """A per-run number (``shape`` or ``shape`` + (1,)) as ``shape`` + (1,); a scalar unchanged."""
+    return np.reshape(np.asarray(value, float), shape + (1,)) if np.ndim(value) else value
+
+
 @dataclass
 class CombinedController:
     """Fig. 12 controller for a batch of ``shape`` runs (module docstring).
@@ -115,15 +120,15 @@ class CombinedController:
     Parameters
     ----------
     K : numpy.ndarray
-        LQR gain (3, 4) [N*m/rad, N*m*s/rad] (eq 22).
+        LQR gain (3, 4) [N*m/rad, N*m*s/rad] (eq 22), or one per run (*shape, 3, 4) (a batch of designs).
     pid_gains : PidGains
         Gains of the wheel-speed PID.
-    wheel_radius : float
-        Wheel radius R_w [m].
-    armature_resistance : float
-        Armature resistance R_a, motor plus driver bridge [ohm].
-    torque_per_amp : float
-        Wheel torque per ampere n eta k_t [N*m/A].
+    wheel_radius : float or numpy.ndarray
+        Wheel radius R_w [m], or one per run (``shape``, or ``shape`` + (1,)).
+    armature_resistance : float or numpy.ndarray
+        Armature resistance R_a, motor plus driver bridge [ohm], or one per run.
+    torque_per_amp : float or numpy.ndarray
+        Wheel torque per ampere n eta k_t [N*m/A], or one per run.
     acceleration : float
         Peak acceleration of the velocity ramp of the trajectory generator [m/s^2].
     shape : tuple of int, optional
@@ -131,9 +136,10 @@ class CombinedController:
     use_lqr : bool, optional
         Add the LQR stabilizer (False: the PID loops alone).
     A2 : numpy.ndarray or None, optional
-        State matrix (4, 4) of eq 19 for the tilt feedforward [SI: 1/s, 1/s^2]; None: no tilt trajectory.
+        State matrix (4, 4) of eq 19 for the tilt feedforward [SI: 1/s, 1/s^2], or one per run (*shape, 4, 4);
+        None: no tilt trajectory.
     B2 : numpy.ndarray or None, optional
-        Input matrix (4, 3) of eq 19 [rad/(s^2*N*m) in the acceleration rows].
+        Input matrix (4, 3) of eq 19 [rad/(s^2*N*m) in the acceleration rows], or one per run (*shape, 4, 3).
     tilt_time : float, optional
         Duration T of the tilt trajectory from the start pose to zero [s]; 0 for the plain -K x2_hat.
     speed_feedback : {"mean", "per_wheel"}, optional
@@ -167,6 +173,9 @@ class CombinedController:
         self.x2_start = None
         limit = self.pid_gains.output_limit if self.output_limit is None else self.output_limit
         self._limit = np.broadcast_to(np.asarray(limit, dtype=float), self.shape)[..., None]
+        # Per-run numbers (a batch of designs) get a trailing wheel axis against the (..., 3) wheel arrays.
+        self._radius, self._resistance, self._torque_per_amp = (
+            _wheel_axis(v, self.shape) for v in (self.wheel_radius, self.armature_resistance, self.torque_per_amp))
 
     def stabilizer_torque(self, t: float, x2_hat: np.ndarray) -> np.ndarray:
         """Wheel torques [N*m] of the LQR stabilizer with the feedforward along the tilt trajectory.
@@ -197,8 +206,8 @@ class CombinedController:
             self.x2_start = np.array(x2_hat, float)
         ref, rate = tilt_reference(t, self.x2_start, self.tilt_time)
         rows = [1, 3]  # the acceleration rows of x2' = A2 x2 + B2 tau
-        need = (rate - np.einsum("ij,...j->...i", self.A2, ref))[..., rows]
-        feedforward = np.einsum("ij,...j->...i", np.linalg.pinv(self.B2[rows]), need)
+        need = (rate - np.einsum("...ij,...j->...i", self.A2, ref))[..., rows]
+        feedforward = np.einsum("...ij,...j->...i", np.linalg.pinv(np.asarray(self.B2)[..., rows, :]), need)
         return self.lqr_torque(x2_hat - ref) + feedforward
 
     def lqr_torque(self, x2_hat: np.ndarray) -> np.ndarray:
@@ -218,7 +227,7 @@ class CombinedController:
         ----------
         Kazeminasab et al., eq 24 (u2 = -K x2).
         """
-        return -np.einsum("ij,...j->...i", self.K, x2_hat)
+        return -np.einsum("...ij,...j->...i", self.K, x2_hat)
 
     def voltage_for_torque(self, torque: np.ndarray) -> np.ndarray:
         """dV = R_a tau / (n eta k_t) [V].
@@ -233,7 +242,7 @@ class CombinedController:
         numpy.ndarray
             Extra armature voltages (..., 3) [V] (quasi-static current through R_a).
         """
-        return self.armature_resistance * torque / self.torque_per_amp
+        return self._resistance * torque / self._torque_per_amp
 
     def update(self, t: float, desired_velocity, x2_hat: np.ndarray, wheel_speed_hat: np.ndarray):
         """Motor voltages (..., 3) [V] for the estimated states and wheel speeds [rad/s] at time ``t``.
@@ -259,7 +268,7 @@ class CombinedController:
         Kazeminasab et al., Fig. 12 (combined controller) and eq 25 (wheel speeds approximately equal).
         """
         v_ref = ramp_reference(t, desired_velocity, self.acceleration)
-        w_ref = np.broadcast_to(np.asarray(v_ref, float)[..., None] / self.wheel_radius, wheel_speed_hat.shape)
+        w_ref = np.broadcast_to(np.asarray(v_ref, float)[..., None] / self._radius, wheel_speed_hat.shape)
         feedforward = self.voltage_for_torque(self.stabilizer_torque(t, x2_hat)) if self.use_lqr else 0.0
         limit = self._limit
         if self.speed_feedback == "per_wheel":

@@ -231,19 +231,32 @@ class PidDesign:
     steps: list[CalcStep] = field(default_factory=list)
 
 
+def _gains_on_loops(gains: PidGains, shape: tuple[int, ...]) -> PidGains:
+    """``gains`` whose numbers are arrays (a batch of designs: one value per run) reshaped to broadcast against
+    loops of ``shape``: an array's axes are the leading axes of ``shape``, the rest get length 1."""
+    changes = {}
+    for name in ("kp", "ki", "kd", "output_limit", "derivative_filter_time", "setpoint_weight", "tracking_time"):
+        value = getattr(gains, name)
+        if np.ndim(value):
+            value = np.asarray(value, float)
+            changes[name] = value.reshape(value.shape + (1,) * (len(shape) - value.ndim))
+    return replace(gains, **changes) if changes else gains
+
+
 class DiscretePid:
     """The discrete PID of the module docstring, vectorized over any array shape (one loop per element).
 
     Parameters
     ----------
     gains : PidGains
-        Controller gains and limits.
+        Controller gains and limits; the numbers may be arrays over the leading axes of ``shape`` (per-run
+        gains of a batch of designs), ``sample_time`` and ``anti_windup`` are one for all.
     shape : tuple of int, optional
         Array shape of the loops.
     """
 
     def __init__(self, gains: PidGains, shape: tuple[int, ...] = ()):
-        self.gains = gains
+        self.gains = _gains_on_loops(gains, shape)
         self.integral = np.zeros(shape)
         self.derivative = np.zeros(shape)
         self.previous = None
@@ -280,7 +293,7 @@ class DiscretePid:
         y = np.asarray(measurement, dtype=float)
         if self.previous is None:
             self.reset(y)
-        if g.kd > 0.0:
+        if np.any(g.kd > 0.0):
             self.derivative = (g.derivative_filter_time * self.derivative - g.kd * (y - self.previous)) / (
                 g.derivative_filter_time + g.sample_time)
         self.previous = y.copy()
@@ -305,7 +318,10 @@ class DiscretePid:
             pushing = (raw != out) & (np.sign(error) == np.sign(raw))
             self.integral = self.integral + np.where(pushing, 0.0, g.ki * g.sample_time * error)
         else:
-            correction = 0.0 if math.isinf(g.tracking_time) else (g.sample_time / g.tracking_time) * (out - raw)
+            if np.ndim(g.tracking_time):  # per-run tracking times: T_t = inf gives no correction
+                correction = np.where(np.isinf(g.tracking_time), 0.0, g.sample_time / g.tracking_time) * (out - raw)
+            else:
+                correction = 0.0 if math.isinf(g.tracking_time) else (g.sample_time / g.tracking_time) * (out - raw)
             self.integral = self.integral + g.ki * g.sample_time * error + correction
 
     def update(self, reference, measurement, feedforward=0.0, limit=None):

@@ -18,7 +18,7 @@ import numpy as np
 from inpipe_design.calc.geometry import arm_angle, spring_length, wall_normal_force
 from inpipe_design.dynamics import cache as model_cache
 from inpipe_design.dynamics.friction import friction_damping_matrix, lateral_friction_force
-from inpipe_design.dynamics.parameters import ModelParameters
+from inpipe_design.dynamics.parameters import PARAMETER_SYMBOLS, ModelParameters
 from inpipe_design.errors import InfeasibleDesignError
 
 __all__ = [
@@ -161,6 +161,21 @@ def _values(params) -> tuple:
 def _parameters(params) -> ModelParameters:
     """``params`` by name: a :class:`ModelParameters`, or one built from the generated-code order."""
     return params if isinstance(params, ModelParameters) else ModelParameters(*params)
+
+
+def _wheel_axis(p: ModelParameters) -> ModelParameters:
+    """``p`` with every per-element parameter array (N,) given a trailing wheel axis (N, 1), so that it broadcasts
+    against the (N, 3) wheel arrays (parameters of a batch of designs); scalars and ``weight_share`` unchanged."""
+    changes = {name: np.asarray(getattr(p, name), float)[..., None] for name in PARAMETER_SYMBOLS
+               if np.ndim(getattr(p, name))}
+    return p.with_(**changes) if changes else p
+
+
+def _subset(values: tuple, index: np.ndarray, size: int) -> tuple:
+    """The generated-code parameters of the elements ``index`` of a batch of ``size``: per-element arrays
+    (broadcast to (size,)) indexed, scalars kept."""
+    return tuple(np.broadcast_to(np.asarray(v, float).reshape(-1), (size,))[index] if np.ndim(v) else v
+                 for v in values)
 
 
 def upright_arm_angle(params):
@@ -310,7 +325,8 @@ class DynamicModel:
         psi : float or array_like
             Yaw [rad].
         params : ModelParameters or sequence of float
-            Model parameters [SI], as :class:`ModelParameters` or its :meth:`~ModelParameters.values` tuple.
+            Model parameters [SI], as :class:`ModelParameters` or its :meth:`~ModelParameters.values` tuple; a
+            parameter may be an array shaped like ``phi`` (one value per element: a batch of designs).
         start : numpy.ndarray, optional
             Starting arm angles (..., 3) [rad] for Newton's method; default the upright angle.
 
@@ -322,8 +338,9 @@ class DynamicModel:
         p = _values(params)
         phi, psi = np.broadcast_arrays(np.asarray(phi, float), np.asarray(psi, float))
         shape = phi.shape
-        upright = upright_arm_angle(p)
-        b = np.full((phi.size, 3), upright, dtype=float)
+        per_element = any(np.ndim(v) for v in p)
+        upright = np.broadcast_to(np.asarray(upright_arm_angle(p), float).reshape(-1), (phi.size,))
+        b = np.repeat(upright[:, None], 3, axis=1)
         if start is not None and np.shape(start) == shape + (3,):
             # Per element: a run of a batch that left the domain (NaN) starts from upright, the others keep their
             # warm start.
@@ -337,7 +354,8 @@ class DynamicModel:
         for _ in range(_NEWTON_MAX):
             if active.size == 0:
                 break
-            out = wall(phi_flat[active], psi_flat[active], b[active, 0], b[active, 1], b[active, 2], p)
+            p_active = _subset(p, active, phi.size) if per_element else p
+            out = wall(phi_flat[active], psi_flat[active], b[active, 0], b[active, 1], b[active, 2], p_active)
             steps = np.stack([np.broadcast_to(np.asarray(out[i] / out[3 + i], float), active.shape)
                               for i in range(3)], -1)
             b[active] -= steps
@@ -414,7 +432,8 @@ class DynamicModel:
         traction : array_like
             Traction T_i of each wheel (..., 3) [N].
         params : ModelParameters or sequence of float
-            Model parameters [SI], with the ``weight_share`` used here.
+            Model parameters [SI], with the ``weight_share`` used here; a parameter may be an array (...,) of one
+            value per element (a batch of designs), ``weight_share`` (..., 3).
 
         Returns
         -------
@@ -425,14 +444,14 @@ class DynamicModel:
         ----------
         Kazeminasab et al., eq 7 (moment balance about the hinge; replaced, docs/spring.md) and Fig. 8a.
         """
-        p = _parameters(params)
+        p = _wheel_axis(_parameters(params))
         beta = np.asarray(beta, float)
         tension = p.stiffness * (spring_length(beta, p.anchor_arm, p.anchor_body, p.anchor_arm_offset,
                                                p.anchor_body_offset) - p.free_length)
         normal = wall_normal_force(beta, tension, traction, arm_length=p.arm_length, wheel_radius=p.wheel_radius,
                                    anchor_arm=p.anchor_arm, anchor_body=p.anchor_body,
                                    arm_offset=p.anchor_arm_offset, body_offset=p.anchor_body_offset)
-        return normal - np.asarray(p.weight_share) * p.mass * p.gravity * math.cos(p.inclination)
+        return normal - np.asarray(p.weight_share) * p.mass * p.gravity * np.cos(p.inclination)
 
     # -- lateral friction -----------------------------------------------------------------------------
     def lateral_friction(self, beta, qd, tau, wheel_jacobian, slip_jacobian, params):
@@ -480,11 +499,8 @@ class DynamicModel:
         slip_jac = np.asarray(slip_jacobian, float)
         slip = np.einsum("...ik,...k->...i", slip_jac, qd)
         speed = np.einsum("...ik,...k->...i", jac, qd)
-        damping = np.asarray(p.wheel_damping, float)
-        damping = damping[..., None] if damping.ndim else damping
-        radius = np.asarray(p.wheel_radius, float)
-        radius = radius[..., None] if radius.ndim else radius
-        traction = (np.asarray(tau, float) - damping * speed) / radius
+        wheel = _wheel_axis(p)  # per-element parameters (...,) -> (..., 1) against the wheels' axis
+        traction = (np.asarray(tau, float) - wheel.wheel_damping * speed) / wheel.wheel_radius
         normal = self.normal_forces(beta, traction, p)
         force = lateral_friction_force(slip, normal, p.lateral_friction_coefficient, p.lateral_friction_velocity)
         return slip, normal, force, np.einsum("...ik,...i->...k", slip_jac, force)

@@ -129,7 +129,9 @@ class RunBatch:
 
     def voltage_limits(self, default: float) -> np.ndarray:
         """Each run's voltage limit [V], ``default`` where the batch gives none."""
-        return np.full(self.size, float(default)) if self.voltage_limit is None else self.voltage_limit
+        if self.voltage_limit is not None:
+            return self.voltage_limit
+        return np.broadcast_to(np.asarray(default, float), (self.size,)).copy()  # one per run when stacked
 
 
 @dataclass
@@ -152,6 +154,12 @@ class BatchTrace:
     disturbance_force: np.ndarray | None = None  # (T, B, 3) external generalized force on (x, phi, psi)
     wall_offset: np.ndarray | None = None        # (T, B, 3) radial inward offset of the wall under each wheel [m]
     flow_speed: np.ndarray | None = None         # (T, B) signed flow speed of the drag law [m/s]
+
+
+def _wheel_axis(value):
+    """A per-run number (B,) (a batch of designs, ``sim.stack``) as (B, 1) against (B, 3) wheel arrays; a scalar
+    unchanged."""
+    return np.asarray(value, float)[:, None] if np.ndim(value) == 1 else value
 
 
 def _body_rate(phi_rate, psi, psi_rate):
@@ -249,7 +257,9 @@ class SampledController:
             acceleration=setup.ramp_acceleration, shape=(B,), speed_feedback=setup.speed_feedback, A2=setup.A2,
             B2=setup.B2, tilt_time=setup.tilt_time, output_limit=runs.voltage_limits(setup.voltage_limit))
         self.mahony = MahonyFilter(setup.mahony_kp, setup.mahony_ki, ts, shape=(B,), inclination=setup.inclination)
-        self.encoders = EncoderSpeed(setup.pulses_per_wheel_turn, mech.wheel_radius, setup.timer_resolution,
+        #: R_w, (B, 1) for a batch of designs (per-run radii, sim.stack) against the (B, 3) wheel arrays.
+        self.wheel_radius = _wheel_axis(mech.wheel_radius)
+        self.encoders = EncoderSpeed(setup.pulses_per_wheel_turn, self.wheel_radius, setup.timer_resolution,
                                      setup.encoder_timeout, shape=(B, 3))
         self.pending: deque = deque()  # voltages computed but not yet written (computation delay): oldest next
         self.drag_factor = np.zeros(B)
@@ -278,7 +288,7 @@ class SampledController:
         phi_hat, psi_hat = self.mahony.pitch_yaw()
         phid_hat, psid_hat = self.mahony.pitch_yaw_rates(gyro)
         x2_hat = np.stack([phi_hat, phid_hat, psi_hat, psid_hat], -1)
-        wheel_speed = self.encoders.update(t, wheel_angles) / setup.mechanics.wheel_radius
+        wheel_speed = self.encoders.update(t, wheel_angles) / self.wheel_radius
         return x2_hat, wheel_speed
 
     def command(self, k: int, t: float, x2_hat: np.ndarray, wheel_speed: np.ndarray) -> np.ndarray:
@@ -397,7 +407,7 @@ def simulate_batch(setup: SimSetup, runs: RunBatch, *, open_loop: bool = False) 
 
         current, _ = currents_of(y, voltage, setup.drag.force(qd[:, 0], loop.drag_factor, flow_now))
         torque = motors.torque_per_amp * current
-        traction = np.abs(torque) / mech.wheel_radius
+        traction = np.abs(torque) / _wheel_axis(mech.wheel_radius)
         record["t"].append(t)
         record["q"].append(np.where(alive[:, None], q, np.nan))
         record["qd"].append(np.where(alive[:, None], qd, np.nan))

@@ -79,7 +79,9 @@ class BatchDisturbances:
         self.sample_time = sample_time
         self.wheel_radius = wheel_radius
         self.velocity = np.asarray(velocity, float)
-        self.base_flow_speed = float(base_flow_speed)
+        # Per-run (B,) wheel radii and flow speeds in a batch of designs (sim.stack), else one value.
+        self.base_flow_speed = float(base_flow_speed) if np.ndim(base_flow_speed) == 0 else np.asarray(
+            base_flow_speed, float)
         self.kinds = {s.kind for s in self.specs if s is not None}
         self._turbulence = np.zeros((steps + 1, self.runs, 2))
         for b, spec in enumerate(self.specs):
@@ -124,10 +126,10 @@ class BatchDisturbances:
     def flow_speed(self, t: float) -> np.ndarray:
         """Signed flow speed of each run's drag law at time t (B,) [m/s]."""
         out = np.full(self.runs, self.base_flow_speed)
-        sign = -1.0 if self.base_flow_speed < 0 else 1.0
+        sign = np.where(np.asarray(self.base_flow_speed) < 0, -1.0, 1.0) * np.ones(self.runs)
         for b, spec in enumerate(self.specs):
             if spec is not None and spec.kind == "flow_step" and t >= spec.start:
-                out[b] = sign * spec.speed
+                out[b] = sign[b] * spec.speed
         return out
 
     def wall_offset(self, t: float) -> np.ndarray:
@@ -135,9 +137,10 @@ class BatchDisturbances:
         out = np.zeros((self.runs, 3))
         for b, spec in enumerate(self.specs):
             if spec is not None and spec.kind == "joint_bump" and t >= spec.start:
-                s0 = lip_half_length(self.wheel_radius, spec.height)
+                radius = float(np.broadcast_to(self.wheel_radius, (self.runs,))[b])
+                s0 = lip_half_length(radius, spec.height)
                 s = self.velocity[b] * (t - spec.start) - s0
-                out[b, spec.wheel - 1] = float(lip_profile(s, self.wheel_radius, spec.height))
+                out[b, spec.wheel - 1] = float(lip_profile(s, radius, spec.height))
         return out
 
     def torque_series(self, t: np.ndarray) -> np.ndarray:

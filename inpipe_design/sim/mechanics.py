@@ -18,6 +18,10 @@ g_i only through its constant), so the arm angles solved with it carry the bump 
 constraint's derivatives and the normal forces. An external generalized force (tilt torques of the disturbances)
 is added to the generalized forces of ``accelerations``.
 
+A batch of designs (``sim.stack``): the parameters may be arrays (B,) of one value per run (``params`` with
+array fields; ``wheel_radius`` is then (B,)); the generated code broadcasts them with the states, and the arm
+angles, bump, friction and normal forces take them per run. Such mechanics evaluate batches of exactly B states.
+
 Normal forces for the slip check are ``DynamicModel.normal_forces`` (massless arm, moments about its hinge,
 weight shared by ``ModelParameters.weight_share``) with the traction's magnitude (the unloading direction).
 """
@@ -33,7 +37,8 @@ __all__ = ["DynamicsMechanics", "mechanics_from_parameters"]
 
 
 class DynamicsMechanics:
-    """:class:`~inpipe_design.sim.plant.MechanicalModel` on the generated dynamics code."""
+    """:class:`~inpipe_design.sim.plant.MechanicalModel` on the generated dynamics code; ``params`` may hold
+    per-run arrays (B,) (module docstring)."""
 
     def __init__(self, model: DynamicModel, params: ModelParameters):
         self.model = model
@@ -82,7 +87,8 @@ class DynamicsMechanics:
 
     def _bumped_arm_angles(self, phi, psi, beta, offset) -> np.ndarray:
         """Newton on g_i + (H - R_w)^2 - (H - R_w - delta_i)^2 = 0 from the unbumped angles (module docstring)."""
-        reach = self.params.pipe_radius - self.params.wheel_radius
+        reach = np.asarray(self.params.pipe_radius - self.params.wheel_radius, float)
+        reach = reach[..., None] if reach.ndim else reach  # a batch of designs: one reach per run
         shift = reach**2 - (reach - offset) ** 2
         b = [np.where(np.isfinite(beta[..., i]), beta[..., i], np.nan) for i in range(3)]
         for _ in range(30):

@@ -11,6 +11,10 @@ Motor electrics per wheel (eq 4, back EMF K_v = k_t in SI; armature resistance R
 * ``quasi_static``: i = (v - k_t n theta_dot) / R_a (the limit L -> 0; chosen automatically when
   L / R_a < T_s / 50, where the current settles within e^-50 of a sample: the model is then not stiff).
 
+A batch of designs (``sim.stack``) gives the electrics and the drag law per-run arrays (B,) for their numbers:
+the electrics then act on (B, 3) wheel arrays through a trailing wheel axis (``torque_per_amp`` is (B, 1)), the
+drag law's (B,) numbers broadcast with the (B,) robot speeds.
+
 Coasting (open loop): the bridge is off, i = 0 and tau = 0.
 
 Drag: F_x = -sign(v_rel) c v_rel^2 (1 + sigma w(t)), v_rel = xdot + v_flow (flow against the robot),
@@ -49,9 +53,18 @@ class MechanicalModel(Protocol):
         """Normal force (B, 3) [N] each wheel presses on the wall with, given its traction (B, 3) [N]."""
 
 
+def _wheel_axis(value):
+    """A per-run array (B,) as (B, 1), against the (B, 3) wheel arrays; a scalar unchanged."""
+    value = np.asarray(value, float) if np.ndim(value) else value
+    return value[..., None] if np.ndim(value) else value
+
+
 @dataclass(frozen=True)
 class MotorElectrics:
-    """The three gear-motors' electrical side: R_a [ohm], L [H], k_t [N*m/A], n, eta; model choice."""
+    """The three gear-motors' electrical side: R_a [ohm], L [H], k_t [N*m/A], n, eta; model choice.
+
+    The numbers may be per-run arrays (B,) (a batch of designs, module docstring); ``model`` is one for all.
+    """
 
     resistance: float
     inductance: float
@@ -61,9 +74,9 @@ class MotorElectrics:
     model: Literal["dynamic", "quasi_static"]
 
     @property
-    def torque_per_amp(self) -> float:
-        """n eta k_t [N*m/A] at the wheel."""
-        return self.gear_ratio * self.gear_efficiency * self.torque_constant
+    def torque_per_amp(self) -> float | np.ndarray:
+        """n eta k_t [N*m/A] at the wheel; (B, 1) for per-run numbers (it multiplies (B, 3) currents)."""
+        return _wheel_axis(self.gear_ratio * self.gear_efficiency * self.torque_constant)
 
     @staticmethod
     def choose(inductance: float, resistance: float, sample_time: float, requested: str) -> str:
@@ -73,18 +86,20 @@ class MotorElectrics:
         return "quasi_static" if inductance / resistance < sample_time / 50.0 else "dynamic"
 
     def back_emf(self, wheel_rate: np.ndarray) -> np.ndarray:
-        return self.torque_constant * self.gear_ratio * wheel_rate
+        return _wheel_axis(self.torque_constant * self.gear_ratio) * wheel_rate
 
     def quasi_static_current(self, voltage: np.ndarray, wheel_rate: np.ndarray) -> np.ndarray:
-        return (voltage - self.back_emf(wheel_rate)) / self.resistance
+        return (voltage - self.back_emf(wheel_rate)) / _wheel_axis(self.resistance)
 
     def current_rate(self, voltage: np.ndarray, current: np.ndarray, wheel_rate: np.ndarray) -> np.ndarray:
-        return (voltage - self.resistance * current - self.back_emf(wheel_rate)) / self.inductance
+        return ((voltage - _wheel_axis(self.resistance) * current - self.back_emf(wheel_rate))
+                / _wheel_axis(self.inductance))
 
 
 @dataclass(frozen=True)
 class DragLaw:
-    """Quadratic drag on the robot: coefficient c [N*s^2/m^2], flow speed against the robot [m/s]."""
+    """Quadratic drag on the robot: coefficient c [N*s^2/m^2], flow speed against the robot [m/s]; either may be a
+    per-run array (B,) (a batch of designs)."""
 
     coefficient: float
     flow_speed: float
