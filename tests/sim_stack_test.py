@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from inpipe_design.config import load_config
+from inpipe_design.control.combined import CombinedController
 from inpipe_design.pipeline.monte_carlo import design_setup
 from inpipe_design.sim.closed_loop import RunBatch, simulate_batch
 from inpipe_design.sim.mechanics import mechanics_from_parameters
@@ -148,3 +149,49 @@ def test_stack_refuses_a_different_motor_model_and_bad_counts(setups):
         stack_setups(setups, [1, 1])
     with pytest.raises(ValueError, match="positive"):
         stack_setups(setups[:2], [1, 0])
+
+
+@pytest.mark.parametrize("speed_feedback", ["mean", "per_wheel"])
+def test_stacked_controller_and_electrics_act_per_run(setups, speed_feedback):
+    # Per-design PID variants: a PID with its derivative filter, a PI with back-calculation, a PI without tracking.
+    variants = [{"kd": 2e-4, "derivative_filter_time": 0.01, "tracking_time": 0.05}, {"tracking_time": 0.08},
+                {"tracking_time": np.inf}]
+    setups = [dataclasses.replace(s, speed_feedback=speed_feedback,
+                                  pid_gains=dataclasses.replace(s.pid_gains, **v))
+              for s, v in zip(setups, variants, strict=True)]
+    stacked = stack_setups(setups, COUNTS)
+    n, owner = sum(COUNTS), _owner(COUNTS)
+    rng = np.random.default_rng(3)
+    x2 = rng.normal(size=(6, n, 4)) * np.array([0.05, 0.3, 0.05, 0.3])
+    speed = 12.0 + rng.normal(size=(6, n, 3))
+    velocity = np.full(n, 0.3)
+
+    def controller(setup, size):
+        mech, motors = setup.mechanics, setup.motors
+        return CombinedController(K=setup.K, pid_gains=setup.pid_gains, wheel_radius=mech.wheel_radius,
+                                  armature_resistance=motors.resistance, torque_per_amp=motors.torque_per_amp,
+                                  acceleration=setup.ramp_acceleration, shape=(size,),
+                                  speed_feedback=speed_feedback, A2=setup.A2, B2=setup.B2, tilt_time=setup.tilt_time,
+                                  output_limit=np.broadcast_to(setup.voltage_limit, (size,)))
+
+    both = controller(stacked, n)
+    alone = [controller(s, c) for s, c in zip(setups, COUNTS, strict=True)]
+    for k in range(6):
+        out = both.update(k * stacked.sample_time, velocity, x2[k], speed[k])
+        for i, own in enumerate(alone):
+            m = owner == i
+            expected = own.update(k * stacked.sample_time, velocity[m], x2[k, m], speed[k, m])
+            np.testing.assert_allclose(out[m], expected, rtol=1e-13, atol=1e-13)
+    current = rng.normal(size=(n, 3))
+    volts = rng.normal(size=(n, 3)) * 5.0
+    rates = rng.normal(size=(n, 3)) * 10.0
+    for i, setup in enumerate(setups):
+        m, motors = owner == i, setup.motors
+        np.testing.assert_allclose((stacked.motors.torque_per_amp * current)[m], motors.torque_per_amp * current[m],
+                                   rtol=1e-15)
+        np.testing.assert_allclose(stacked.motors.quasi_static_current(volts, rates)[m],
+                                   motors.quasi_static_current(volts[m], rates[m]), rtol=1e-14)
+        np.testing.assert_allclose(stacked.motors.current_rate(volts, current, rates)[m],
+                                   motors.current_rate(volts[m], current[m], rates[m]), rtol=1e-14)
+        np.testing.assert_allclose(stacked.drag.force(rates[:, 0] * 0.01)[m], setup.drag.force(rates[m, 0] * 0.01),
+                                   rtol=1e-15)

@@ -31,8 +31,9 @@ def batch_metrics(setup: SimSetup, runs: RunBatch, trace, *, band: float, veloci
                   friction_coefficient: float, transient_time: float = 0.0) -> list[RunMetrics]:
     """:func:`run_metrics` of every run of a batch trace."""
     out = []
+    radius = np.broadcast_to(np.asarray(setup.mechanics.wheel_radius, float), (runs.size,))  # per run if stacked
     for b in range(runs.size):
-        traction = np.abs(trace.torque[:, b]) / setup.mechanics.wheel_radius
+        traction = np.abs(trace.torque[:, b]) / radius[b]
         out.append(run_metrics(trace.t, trace.q[:, b, 1], trace.q[:, b, 2], trace.body_rate[:, b], trace.qd[:, b, 0],
                                float(runs.velocity[b]), trace.voltage[:, b], trace.current[:, b], traction,
                                trace.normal_force[:, b], band=band, velocity_band=velocity_band,
