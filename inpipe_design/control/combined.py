@@ -108,6 +108,12 @@ def ramp_reference(t, desired_velocity, acceleration):
     return np.where(duration > 0, desired * 0.5 * (1.0 - np.cos(np.pi * phase)), desired)
 
 
+def _matvec(matrix, vector):
+    """``matrix`` (i, j) or one per run (..., i, j) times ``vector`` (..., j)."""
+    subscripts = "ij,...j->...i" if np.ndim(matrix) == 2 else "...ij,...j->...i"
+    return np.einsum(subscripts, matrix, vector)
+
+
 def _wheel_axis(value, shape: tuple[int, ...]):
     """A per-run number (``shape`` or ``shape`` + (1,)) as ``shape`` + (1,); a scalar unchanged."""
     return np.reshape(np.asarray(value, float), shape + (1,)) if np.ndim(value) else value
@@ -206,8 +212,8 @@ class CombinedController:
             self.x2_start = np.array(x2_hat, float)
         ref, rate = tilt_reference(t, self.x2_start, self.tilt_time)
         rows = [1, 3]  # the acceleration rows of x2' = A2 x2 + B2 tau
-        need = (rate - np.einsum("...ij,...j->...i", self.A2, ref))[..., rows]
-        feedforward = np.einsum("...ij,...j->...i", np.linalg.pinv(np.asarray(self.B2)[..., rows, :]), need)
+        need = (rate - _matvec(self.A2, ref))[..., rows]
+        feedforward = _matvec(np.linalg.pinv(np.asarray(self.B2)[..., rows, :]), need)
         return self.lqr_torque(x2_hat - ref) + feedforward
 
     def lqr_torque(self, x2_hat: np.ndarray) -> np.ndarray:
@@ -227,7 +233,7 @@ class CombinedController:
         ----------
         Kazeminasab et al., eq 24 (u2 = -K x2).
         """
-        return -np.einsum("...ij,...j->...i", self.K, x2_hat)
+        return -_matvec(self.K, x2_hat)
 
     def voltage_for_torque(self, torque: np.ndarray) -> np.ndarray:
         """dV = R_a tau / (n eta k_t) [V].

@@ -451,7 +451,8 @@ class DynamicModel:
         normal = wall_normal_force(beta, tension, traction, arm_length=p.arm_length, wheel_radius=p.wheel_radius,
                                    anchor_arm=p.anchor_arm, anchor_body=p.anchor_body,
                                    arm_offset=p.anchor_arm_offset, body_offset=p.anchor_body_offset)
-        return normal - np.asarray(p.weight_share) * p.mass * p.gravity * np.cos(p.inclination)
+        cos_eps = np.cos(p.inclination) if np.ndim(p.inclination) else math.cos(p.inclination)
+        return normal - np.asarray(p.weight_share) * p.mass * p.gravity * cos_eps
 
     # -- lateral friction -----------------------------------------------------------------------------
     def lateral_friction(self, beta, qd, tau, wheel_jacobian, slip_jacobian, params):
