@@ -133,6 +133,7 @@ def test_a_design_stacked_alone_is_the_unstacked_loop(setups):
     ("tilt_time", {"tilt_time": 0.5}),
     ("computation_delay", {"computation_delay": 0}),
     ("method", {"method": "Radau"}),
+    ("ramp_acceleration", {"ramp_acceleration": 0.2}),
     ("A2 given", {"A2": None, "B2": None}),
 ])
 def test_stack_refuses_setups_that_differ_in_a_shared_field(setups, field, change):
@@ -144,6 +145,9 @@ def test_stack_refuses_setups_that_differ_in_a_shared_field(setups, field, chang
 def test_stack_refuses_a_different_motor_model_and_bad_counts(setups):
     other = dataclasses.replace(setups[1], motors=dataclasses.replace(setups[1].motors, model="dynamic"))
     with pytest.raises(ValueError, match="motors.model"):
+        stack_setups([setups[0], other], [1, 1])
+    other = dataclasses.replace(setups[1], pid_gains=dataclasses.replace(setups[1].pid_gains, anti_windup="clamping"))
+    with pytest.raises(ValueError, match="pid_gains.anti_windup"):
         stack_setups([setups[0], other], [1, 1])
     with pytest.raises(ValueError, match="count"):
         stack_setups(setups, [1, 1])
@@ -195,3 +199,19 @@ def test_stacked_controller_and_electrics_act_per_run(setups, speed_feedback):
                                    motors.current_rate(volts[m], current[m], rates[m]), rtol=1e-14)
         np.testing.assert_allclose(stacked.drag.force(rates[:, 0] * 0.01)[m], setup.drag.force(rates[m, 0] * 0.01),
                                    rtol=1e-15)
+
+
+def test_model_rhs_batch_takes_one_parameter_set_per_state(setups):
+    # DynamicModel.rhs_batch with (N,) parameter arrays (friction on in two of three designs) against one call
+    # per state with that state's own scalar parameters.
+    params = [s.mechanics.params.with_(lateral_friction_coefficient=mu)
+              for s, mu in zip(setups, (0.5, 0.0, 0.8), strict=True)]
+    model = setups[0].mechanics.model
+    stacked = type(params[0])(**{f.name: np.array([getattr(p, f.name) for p in params])
+                                 for f in dataclasses.fields(params[0])})
+    rng = np.random.default_rng(5)
+    states = rng.normal(size=(3, 6)) * np.array([0.1, 0.3, 0.05, 0.3, 0.05, 0.3])
+    tau, force = rng.normal(size=(3, 3)) * 0.3, rng.normal(size=3)
+    out = model.rhs_batch(states, tau, force, stacked)
+    for i, p in enumerate(params):
+        assert _relative(out[i], np.asarray(model.rhs(states[i], tau[i], force[i], p))) < 1e-11

@@ -10,12 +10,14 @@ Per run (stacked): the mechanics' model parameters (every :class:`~inpipe_design
 and B2 (B, 4, 3), the PID gains' numbers, the motor electrics' numbers (R_a, L, k_t, n, eta), the drag law's
 coefficient and flow speed, ``voltage_limit`` and the supply corners of ``voltage_limits``.
 
-Shared (must be equal, else ``ValueError`` naming the field): the sampling (``sample_time``,
+Shared (must be equal, else ``ValueError`` naming the field): every other field of the setup
+(``SHARED_FIELDS``, so a field added later is shared too): the sampling (``sample_time``,
 ``computation_delay``), the sensors (``imu``, the encoder's ``pulses_per_wheel_turn``, ``timer_resolution``,
 ``encoder_timeout``), the observer (``mahony_kp``, ``mahony_ki``), ``inclination``, the integrator (``method``,
 ``rtol``, ``atol``, ``rate_atol``), ``drag_correlation_time``, the controller's structure (``speed_feedback``,
-``tilt_time``, ``ramp_acceleration``, whether A2/B2 are given, the PID's ``sample_time`` and ``anti_windup``),
-the motor model (``dynamic`` / ``quasi_static``), the supply corners' names and the generated model itself.
+``tilt_time``, ``ramp_acceleration``); and within the stacked fields: whether A2/B2 are given, the PID's
+``sample_time`` and ``anti_windup``, the motor model (``dynamic`` / ``quasi_static``), the supply corners'
+names and the generated model itself.
 """
 
 from __future__ import annotations
@@ -28,12 +30,12 @@ from inpipe_design.dynamics.parameters import ModelParameters
 from inpipe_design.sim.closed_loop import SimSetup
 from inpipe_design.sim.mechanics import DynamicsMechanics
 
-__all__ = ["stack_setups", "SHARED_FIELDS"]
+__all__ = ["stack_setups", "PER_RUN_FIELDS", "SHARED_FIELDS"]
 
-#: SimSetup fields every stacked setup must have equal.
-SHARED_FIELDS = ("sample_time", "computation_delay", "imu", "mahony_kp", "mahony_ki", "pulses_per_wheel_turn",
-                 "timer_resolution", "encoder_timeout", "inclination", "method", "rtol", "atol", "rate_atol",
-                 "drag_correlation_time", "speed_feedback", "tilt_time", "ramp_acceleration")
+#: SimSetup fields stacked per run (their numbers; their structure, e.g. the motor model, is shared).
+PER_RUN_FIELDS = ("mechanics", "motors", "drag", "K", "pid_gains", "voltage_limit", "A2", "B2", "voltage_limits")
+#: SimSetup fields every stacked setup must have equal: all the others (a field added later is shared too).
+SHARED_FIELDS = tuple(f.name for f in dataclasses.fields(SimSetup) if f.name not in PER_RUN_FIELDS)
 
 
 def _equal(a, b) -> bool:
