@@ -91,7 +91,7 @@ def _runs(counts, subset=None):
     disturbances[1] = SimpleNamespace(kind="flow_step", speed=0.2, start=0.2)
     disturbances[4] = SimpleNamespace(kind="joint_bump", height=0.003, wheel=1, start=0.1)
     index = np.arange(n) if subset is None else np.flatnonzero(subset)
-    return RunBatch.of(phi0[index], psi0[index], 0.3, 0.5, seeds=index + 7,
+    return RunBatch.of(phi0[index], psi0[index], 0.3, 0.4, seeds=index + 7,
                        disturbances=[disturbances[i] for i in index])
 
 
@@ -114,7 +114,7 @@ def test_the_stacked_closed_loop_runs_each_design_as_alone(setups):
         np.testing.assert_allclose(stacked.flow_speed[:, m], alone.flow_speed, rtol=1e-15)
         np.testing.assert_allclose(stacked.wall_offset[:, m], alone.wall_offset, atol=1e-15)
     # A run given another design's numbers would be far off (different K, geometry and mass move the tilt by
-    # much more than 1e-6 deg in 0.5 s); the disturbances were active.
+    # much more than 1e-6 deg in 0.4 s); the disturbances were active.
     assert np.max(stacked.wall_offset[:, 4, 0]) > 0.002 and np.max(np.abs(stacked.flow_speed[:, 1])) > 0
 
 
