@@ -21,7 +21,8 @@ from inpipe_design.errors import ConfigError
 from inpipe_design.sweep.evaluate import SweepContext, evaluate_chunk
 from inpipe_design.sweep.points import SweepPoint
 
-__all__ = ["BATCH_CHUNK", "SIMULATION_CHUNK", "EXECUTORS", "Executor", "chunked", "default_chunk_size", "run_chunks", "local_workers"]
+__all__ = ["BATCH_CHUNK", "SIMULATION_CHUNK", "EXECUTORS", "Executor", "chunked", "default_chunk_size", "run_chunks",
+           "local_workers"]
 
 Executor = Literal["serial", "processes", "dask"]
 EXECUTORS: tuple[str, ...] = ("serial", "processes", "dask")
