@@ -145,13 +145,15 @@ CASES: dict[str, Case] = {
     "sim_driver_current": case("sim.*.driver_current", "motor.driver=toshiba_tb6612fng",
                                scenario=('scenarios=[{name: case, drag: none, phi0: "-9 deg", psi0: "-6 deg", '
                                          'velocity: "0.1 m/s", duration: "5 s"}]'), sim=True),
-    # a vertical pipe: the motors carry the weight all the time, m g R_w / (3 n eta k_t) = 19.6 N x 0.025 m /
-    # (3 x 26 x 0.8 x 9.5 mN*m/A) = 0.83 A per motor, plus the drag of the design flow against the robot and the
-    # rolling resistance, about 1.2 A: a steady load with no transient, so the RMS reaches the 1.2 A continuous
-    # rating while the peak stays far below the 2 A repetitive peak
+    # a vertical climb at 0.2 m/s against a flow that steps to 0.9 m/s at 0.5 s: a steady load with no transient.
+    # By hand per motor: the weight m g R_w / (3 n eta k_t) = 19.6 N x 0.025 m / (3 x 26 x 0.8 x 9.5 mN*m/A) = 0.83 A,
+    # the drag c v_rel^2 with c = 18 N / (1.2 m/s)^2 (the sizing point) at 1.1 m/s, 15.1 N / 3 x R_w / (n eta k_t)
+    # = 0.64 A, so about 1.5 A after the step: the RMS over the 4 s is above the 1.2 A continuous rating, while the
+    # peak stays below the 2 A repetitive peak
     "sim_driver_current_rms": case("sim.*.driver_current_rms", "motor.driver=toshiba_tb6612fng",
                                    scenario=('scenarios=[{name: case, phi0: "0 deg", psi0: "0 deg", '
-                                             'velocity: "0.2 m/s", duration: "3 s", inclination: "90 deg"}]'),
+                                             'velocity: "0.2 m/s", duration: "4 s", inclination: "90 deg", '
+                                             'disturbance: {kind: flow_step, speed: "0.9 m/s", start: "0.5 s"}}]'),
                                    sim=True),
 }
 
