@@ -333,7 +333,8 @@ class Simulation(Section):
         default="auto", description="integrator: 'RK4' the fixed-step classic Runge-Kutta (step fixed_step), the "
         "others solve_ivp methods; 'auto': RK4, Radau when the lateral wheel friction (dynamics.lateral_friction) "
         "makes the tilt rates stiff (docs/model.md, section 7b), RK45 with the dynamic motor electrics")
-    fixed_step: Qty("time", gt=0, le=0.1, doc="largest step of the fixed-step RK4; each control sample takes "
+    # at least 10 us: a hostile "1 ns" would mean millions of steps per sample (a hang, not an answer)
+    fixed_step: Qty("time", ge=1e-5, le=0.1, doc="largest step of the fixed-step RK4; each control sample takes "
                     "ceil(T_s / fixed_step) equal steps, more when the plant's fastest mode needs them "
                     "(|lambda| h <= 2; tests/sim_fixed_step_test.py and docs/control.md give the error against "
                     "RK45)") = 5e-3
