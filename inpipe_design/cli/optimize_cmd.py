@@ -26,6 +26,16 @@ def _text(document: dict, comparison: str) -> str:
                      + (f"{objective['baseline']:.6g})" if objective["baseline"] is not None else "-)"))
     else:
         lines.append("no candidate passes every constraint; the closest one:")
+    repair = document.get("repair")
+    if repair is not None:
+        static = repair["static_optimum"]["objective"]
+        lines.append(f"the static optimum ({objective['path']} = "
+                     + (f"{static:.6g}" if static is not None else "-") + ") failed its verify run: "
+                     + ", ".join(repair["rounds"][0]["failed_margins"]))
+        for walk in repair["rounds"]:
+            lines.append(f"  repair: {walk['evaluations']} candidates toward the start point with "
+                         f"{', '.join(walk['steps'])} (scenarios {', '.join(walk['scenarios']) or '-'}): "
+                         + (f"passes at t = {walk['t']:.4g}" if walk["t"] is not None else "no candidate passes"))
     lines += ["", comparison, ""]
     verify = document["verify"]
     if document["feasible"] and verify is not None:

@@ -99,7 +99,7 @@ def _to_candidate(context: OptimizeContext, overrides: dict[str, Any], row: dict
         value = outputs.get(context.objective)
         objective = float(value) if isinstance(value, int | float) and not isinstance(value, bool) else math.nan
     feasible = (not error and math.isfinite(objective) and bool(ratios)
-                and all(math.isfinite(r) and r >= 1.0 for r in ratios.values()))
+                and all(r >= 1.0 for r in ratios.values()))
     return CandidateRow(overrides=overrides, objective=objective, ratios=ratios, feasible=feasible, error=error,
                         outputs=outputs)
 

@@ -86,8 +86,9 @@ def _shown_value(plan: OptimizePlan, key: str, value: Any) -> Any:
 
 
 def design_yaml(plan: OptimizePlan, row: CandidateRow, baseline: CandidateRow, *, date: str,
-                optimum: bool = True) -> str:
-    """A design file: the base design with the spec's ``set`` and the candidate's values, each with its source."""
+                optimum: bool = True, repaired: bool = False) -> str:
+    """A design file: the base design with the spec's ``set`` and the candidate's values, each with its source
+    (``repaired``: the optimum moved back toward the start point until its verify run passes, optimize/repair.py)."""
     raw = _copy(plan.base_raw)
     spec = Path(plan.origin).name
     for key, value in plan.fixed.items():
@@ -96,6 +97,8 @@ def design_yaml(plan: OptimizePlan, row: CandidateRow, baseline: CandidateRow, *
     found = (f"{objective} = {row.objective:.6g} (base design {baseline.objective:.6g})"
              if math.isfinite(row.objective) and math.isfinite(baseline.objective) else objective)
     what = "optimum" if optimum else "candidate closest to passing every constraint"
+    if optimum and repaired:
+        what = "optimum of the static search, moved toward the start point until its verify run passes"
     for key, value in row.overrides.items():
         _set_raw(raw, key, {"value": _shown_value(plan, key, value),
                             "source": f"inpipe optimize {spec} on {date}: {what}, {found}"})

@@ -22,7 +22,8 @@ from inpipe_design.optimize.outputs import (
     write_comparison_pdf,
     write_convergence,
 )
-from inpipe_design.optimize.solver import OptimizeResult, run_optimizer
+from inpipe_design.optimize.repair import MAX_ROUNDS, RepairOutcome, repair_round, with_repaired
+from inpipe_design.optimize.solver import OptimizeResult, Problem, run_optimizer
 from inpipe_design.optimize.spec import OptimizePlan
 
 __all__ = ["OptimizeOutcome", "run_optimize", "REPORT_SUBDIR", "COMPARISON_NAME"]
@@ -42,6 +43,8 @@ class OptimizeOutcome:
     files: list[Path] = field(default_factory=list)
     explanation: list[str] = field(default_factory=list)
     comparison: list[dict] = field(default_factory=list)
+    #: The walk back toward the start when the optimum failed its verify run (``None``: no repair ran).
+    repair: RepairOutcome | None = None
 
     @property
     def passed(self) -> bool:
@@ -78,6 +81,27 @@ def run_optimize(plan: OptimizePlan, out: Path, *, executor: str = "serial", wor
     files: list[Path] = []
     _drop_stale(out)
 
+    explanation: list[str] = []
+    verify_passed: bool | None = None
+    verify_failed: list[str] = []
+    repair: RepairOutcome | None = None
+    if result.feasible:
+        path = out / OPTIMIZED_YAML
+        path.write_text(design_yaml(plan, result.best, result.baseline, date=date), encoding="utf-8")
+        files.append(path)
+        if plan.verify is not None:
+            verify_passed, verify_failed, steps_of = _verify(path, plan.verify, out / REPORT_SUBDIR)
+            if not verify_passed and plan.repair == "line_search" and plan.variables:
+                result, repair, verify_passed, verify_failed = _repair(
+                    plan, result, verify_failed, steps_of, path, out, date, executor=executor, workers=workers,
+                    scheduler=scheduler)
+            files += _report_files(out / REPORT_SUBDIR)
+    else:
+        path = out / CLOSEST_YAML
+        path.write_text(design_yaml(plan, result.best, result.baseline, date=date, optimum=False), encoding="utf-8")
+        files.append(path)
+        explanation = infeasibility_report(plan, result)
+
     frame = history_frame(plan, result)
     frame.to_parquet(out / f"{HISTORY_NAME}.parquet", index=False)
     frame.to_csv(out / f"{HISTORY_NAME}.csv", index=False)
@@ -97,41 +121,75 @@ def run_optimize(plan: OptimizePlan, out: Path, *, executor: str = "serial", wor
     write_comparison_pdf(rows, out / f"{COMPARISON_NAME}.pdf", title=f"inpipe optimize {plan.name}: baseline vs "
                          + ("optimum" if result.feasible else "closest candidate"), subtitle=subtitle, found=found)
     files += [out / f"{COMPARISON_NAME}.{ext}" for ext in ("txt", "json", "pdf")]
-
-    explanation: list[str] = []
-    verify_passed: bool | None = None
-    verify_failed: list[str] = []
-    if result.feasible:
-        path = out / OPTIMIZED_YAML
-        path.write_text(design_yaml(plan, result.best, result.baseline, date=date), encoding="utf-8")
-        files.append(path)
-        if plan.verify is not None:
-            verify_passed, verify_failed, report_files = _verify(path, plan.verify, out / REPORT_SUBDIR)
-            files += report_files
-    else:
-        path = out / CLOSEST_YAML
-        path.write_text(design_yaml(plan, result.best, result.baseline, date=date, optimum=False), encoding="utf-8")
-        files.append(path)
-        explanation = infeasibility_report(plan, result)
     return OptimizeOutcome(plan=plan, result=result, verify_passed=verify_passed, verify_failed=verify_failed,
-                           files=files, explanation=explanation, comparison=rows)
+                           files=files, explanation=explanation, comparison=rows, repair=repair)
+
+
+def _repair(plan: OptimizePlan, result: OptimizeResult, failed: list[str], steps_of: dict[str, str], path: Path,
+            out: Path, date: str, **executor: Any) -> tuple[OptimizeResult, RepairOutcome, bool, list[str]]:
+    """Walk back toward the start point until the verify run passes (optimize/repair.py), at most
+    :data:`~inpipe_design.optimize.repair.MAX_ROUNDS` walks; the walks' failed margins accumulate."""
+    problem = Problem(plan, None)
+    problem.history, problem.batches = list(result.history), result.batches
+    outcome = RepairOutcome(static_optimum=result.best)
+    repaired_failed = list(failed)
+    t_low = 0.0
+    verify_passed, verify_failed = False, list(failed)
+    client, cluster = _dask_client(executor.get("executor", "serial"), executor.get("workers"),
+                                   executor.get("scheduler"))
+    try:
+        for _ in range(MAX_ROUNDS):
+            t, row, walk = repair_round(plan, problem, result.best, repaired_failed, steps_of, t_low,
+                                        client=client, **executor)
+            outcome.rounds.append(walk)
+            if row is None:
+                break
+            outcome.best = row
+            path.write_text(design_yaml(plan, row, result.baseline, date=date, repaired=True), encoding="utf-8")
+            verify_passed, verify_failed, more = _verify(path, plan.verify, out / REPORT_SUBDIR)
+            if verify_passed:
+                break
+            steps_of.update(more)
+            repaired_failed += [name for name in verify_failed if name not in repaired_failed]
+            t_low = t
+    finally:
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    if outcome.best is None:
+        # no point of the line passes: the static optimum stays, written as such, with its failed verify run
+        path.write_text(design_yaml(plan, result.best, result.baseline, date=date), encoding="utf-8")
+        verify_passed, verify_failed, _ = _verify(path, plan.verify, out / REPORT_SUBDIR)
+        return with_repaired(result, problem, result.best), outcome, verify_passed, verify_failed
+    return with_repaired(result, problem, outcome.best), outcome, verify_passed, verify_failed
+
+
+def _report_files(report_dir: Path) -> list[Path]:
+    """The verify report's files (the last verify run's: each run replaces the folder)."""
+    return sorted(p for p in report_dir.rglob("*") if p.is_file()) if report_dir.is_dir() else []
 
 
 def _drop_stale(out: Path) -> None:
     """An earlier run's optimum (or closest point) and its report must not outlive this run in the folder."""
+    for name in (OPTIMIZED_YAML, CLOSEST_YAML):
+        (out / name).unlink(missing_ok=True)
+    _drop_report(out / REPORT_SUBDIR)
+
+
+def _drop_report(report: Path) -> None:
+    """A report folder this toolkit wrote (it holds the marker) goes; anything else is left alone."""
     import shutil
 
     from inpipe_design.report.folder import REPORT_MARKER
 
-    for name in (OPTIMIZED_YAML, CLOSEST_YAML):
-        (out / name).unlink(missing_ok=True)
-    report = out / REPORT_SUBDIR
     if (report / REPORT_MARKER).is_file():
         shutil.rmtree(report)
 
 
-def _verify(path: Path, steps: tuple[str, ...], report_dir: Path) -> tuple[bool, list[str], list[Path]]:
-    """Run the optimum's design file through the verify steps (the full design for 'design') and write its report."""
+def _verify(path: Path, steps: tuple[str, ...], report_dir: Path) -> tuple[bool, list[str], dict[str, str]]:
+    """Run the optimum's design file through the verify steps (the full design for 'design') and write its report
+    (replacing an earlier verify run's); the failed margins and the step each failed margin belongs to."""
     from inpipe_design.config.loader import load_config
     from inpipe_design.pipeline.cache import StepCache
     from inpipe_design.pipeline.design import STEP_ORDER
@@ -141,8 +199,10 @@ def _verify(path: Path, steps: tuple[str, ...], report_dir: Path) -> tuple[bool,
     config = load_config(path)
     logging.getLogger(__name__).info("verify run of %s", path)
     run = run_design(config, cache=StepCache(), steps=None if set(steps) == set(STEP_ORDER) else steps)
-    names = write_report_folder(run, report_dir)
-    return run.passed, [m.name for m in run.failed_margins], [report_dir / n for n in names]
+    write_report_folder(run, report_dir)
+    failed = [m.name for m in run.failed_margins]
+    steps_of = run.margin_step()
+    return run.passed, failed, {name: steps_of[name] for name in failed if name in steps_of}
 
 
 def outcome_document(outcome: OptimizeOutcome, executor: str) -> dict:
@@ -171,6 +231,7 @@ def outcome_document(outcome: OptimizeOutcome, executor: str) -> dict:
         "explanation": outcome.explanation,
         "verify": None if plan.verify is None else {"steps": list(plan.verify), "passed": outcome.verify_passed,
                                                    "failed_margins": outcome.verify_failed},
+        "repair": None if outcome.repair is None else outcome.repair.document(plan),
         "comparison": outcome.comparison,
         "passed": outcome.passed,
         "files": [str(p) for p in outcome.files],

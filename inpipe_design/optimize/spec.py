@@ -89,6 +89,7 @@ class OptimizeSpec(_Strict):
     constraints: Literal["all_margins"] | list[str | OutputConstraint] = ALL_MARGINS
     steps: list[str] = Field(default_factory=lambda: ["spring"], min_length=1)
     verify: Literal["design", "none"] | list[str] = "design"
+    repair: Literal["line_search", "none"] = "line_search"
     method: Literal["auto", "slsqp", "differential_evolution"] = "auto"
     seed: int = Field(default=0, ge=0)
     max_evaluations: int = Field(default=DEFAULT_MAX_EVALUATIONS, ge=10, le=MAX_EVALUATIONS_LIMIT)
@@ -156,6 +157,8 @@ class OptimizePlan:
     max_evaluations: int
     description: str = ""
     lines: dict = field(default_factory=dict, repr=False)
+    #: When the optimum fails its verify run: ``line_search`` walks back toward the start (optimize/repair.py).
+    repair: str = "line_search"
 
     @property
     def keys(self) -> tuple[str, ...]:
@@ -273,7 +276,7 @@ def optimize_plan_from_raw(raw: dict, *, origin: str = "<optimize>", lines: dict
         base_si=base_si, variables=tuple(variables), choices=tuple(choices), objective=objective, sense=sense,
         margin_patterns=tuple(patterns), output_bounds=tuple(bounds_out), steps=steps, verify=verify,
         method=spec.method, seed=spec.seed, max_evaluations=spec.max_evaluations, description=spec.description,
-        lines=lines,
+        lines=lines, repair=spec.repair,
     )
 
 
