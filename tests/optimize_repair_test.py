@@ -100,3 +100,22 @@ def test_bad_repair_value_is_a_spec_error(tmp_path):
 
     with pytest.raises(ConfigError, match="repair"):
         load_optimize_spec(_spec(tmp_path, repair="bisect"))
+
+
+def test_an_infinite_ratio_passes(tmp_path):
+    # A band entry time of 0 (the body never left the band) is a ratio limit / 0 = inf: it passes, and must not
+    # make the candidate infeasible (the walk of spring_anchor.yaml met it at every passing candidate).
+    from inpipe_design.optimize.evaluate import _to_candidate, make_context
+    from inpipe_design.verify.margins import margin_column
+
+    plan = load_optimize_spec(_spec(tmp_path))
+    context = make_context(plan)
+    name = "spring.rolling_margin"
+    row = {margin_column(name, "ratio"): None, margin_column(name, "passed"): True,
+           margin_column("spring.stiffness", "ratio"): 1.5, margin_column("spring.stiffness", "passed"): True,
+           "output.spring.wheel_normal_force_N": 150.0}
+    candidate = _to_candidate(context, {}, row)
+    assert candidate.ratios[name] == float("inf")
+    assert candidate.feasible
+    row[margin_column(name, "passed")] = False  # NaN and failed: no ratio at all, infeasible
+    assert not _to_candidate(context, {}, row).feasible
