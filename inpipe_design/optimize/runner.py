@@ -6,7 +6,7 @@ import datetime as dt
 import logging
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from inpipe_design.errors import ConfigError
 from inpipe_design.optimize.diagnose import binding_constraints, infeasibility_report
@@ -25,6 +25,9 @@ from inpipe_design.optimize.outputs import (
 from inpipe_design.optimize.repair import MAX_ROUNDS, RepairOutcome, repair_round, with_repaired
 from inpipe_design.optimize.solver import OptimizeResult, Problem, run_optimizer
 from inpipe_design.optimize.spec import OptimizePlan
+
+if TYPE_CHECKING:
+    from inpipe_design.pipeline.run import DesignRun
 
 __all__ = ["OptimizeOutcome", "run_optimize", "REPORT_SUBDIR", "COMPARISON_NAME"]
 
@@ -90,12 +93,15 @@ def run_optimize(plan: OptimizePlan, out: Path, *, executor: str = "serial", wor
         path.write_text(design_yaml(plan, result.best, result.baseline, date=date), encoding="utf-8")
         files.append(path)
         if plan.verify is not None:
-            verify_passed, verify_failed, steps_of = _verify(path, plan.verify, out / REPORT_SUBDIR)
-            if not verify_passed and plan.repair == "line_search" and plan.variables:
-                result, repair, verify_passed, verify_failed = _repair(
-                    plan, result, verify_failed, steps_of, path, out, date, executor=executor, workers=workers,
-                    scheduler=scheduler)
-            files += _report_files(out / REPORT_SUBDIR)
+            run = _verify(path, plan.verify)
+            if not run.passed and plan.repair == "line_search" and plan.variables:
+                result, repair, run = _repair(plan, result, run, path, date, executor=executor, workers=workers,
+                                              scheduler=scheduler)
+            from inpipe_design.report.folder import write_report_folder
+
+            # the report of the design file as written (one report, however many verify runs the repair needed)
+            files += [out / REPORT_SUBDIR / name for name in write_report_folder(run, out / REPORT_SUBDIR)]
+            verify_passed, verify_failed = run.passed, [m.name for m in run.failed_margins]
     else:
         path = out / CLOSEST_YAML
         path.write_text(design_yaml(plan, result.best, result.baseline, date=date, optimum=False), encoding="utf-8")
@@ -125,32 +131,33 @@ def run_optimize(plan: OptimizePlan, out: Path, *, executor: str = "serial", wor
                            files=files, explanation=explanation, comparison=rows, repair=repair)
 
 
-def _repair(plan: OptimizePlan, result: OptimizeResult, failed: list[str], steps_of: dict[str, str], path: Path,
-            out: Path, date: str, **executor: Any) -> tuple[OptimizeResult, RepairOutcome, bool, list[str]]:
+def _repair(plan: OptimizePlan, result: OptimizeResult, run: DesignRun, path: Path, date: str,
+            **executor: Any) -> tuple[OptimizeResult, RepairOutcome, DesignRun]:
     """Walk back toward the start point until the verify run passes (optimize/repair.py), at most
-    :data:`~inpipe_design.optimize.repair.MAX_ROUNDS` walks; the walks' failed margins accumulate."""
+    :data:`~inpipe_design.optimize.repair.MAX_ROUNDS` walks; the walks' failed margins accumulate. Returns the
+    result with the repaired best row, the repair's record and the verify run of the design file as written."""
     problem = Problem(plan, None)
     problem.history, problem.batches = list(result.history), result.batches
     outcome = RepairOutcome(static_optimum=result.best)
-    repaired_failed = list(failed)
+    failed = [m.name for m in run.failed_margins]
+    steps_of = run.margin_step()
     t_low = 0.0
-    verify_passed, verify_failed = False, list(failed)
     client, cluster = _dask_client(executor.get("executor", "serial"), executor.get("workers"),
                                    executor.get("scheduler"))
     try:
         for _ in range(MAX_ROUNDS):
-            t, row, walk = repair_round(plan, problem, result.best, repaired_failed, steps_of, t_low,
-                                        client=client, **executor)
+            t, row, walk = repair_round(plan, problem, result.best, failed, steps_of, t_low, client=client,
+                                        **executor)
             outcome.rounds.append(walk)
             if row is None:
                 break
             outcome.best = row
             path.write_text(design_yaml(plan, row, result.baseline, date=date, repaired=True), encoding="utf-8")
-            verify_passed, verify_failed, more = _verify(path, plan.verify, out / REPORT_SUBDIR)
-            if verify_passed:
+            run = _verify(path, plan.verify)
+            if run.passed:
                 break
-            steps_of.update(more)
-            repaired_failed += [name for name in verify_failed if name not in repaired_failed]
+            steps_of.update(run.margin_step())
+            failed += [m.name for m in run.failed_margins if m.name not in failed]
             t_low = t
     finally:
         if client is not None:
@@ -158,16 +165,9 @@ def _repair(plan: OptimizePlan, result: OptimizeResult, failed: list[str], steps
         if cluster is not None:
             cluster.close()
     if outcome.best is None:
-        # no point of the line passes: the static optimum stays, written as such, with its failed verify run
-        path.write_text(design_yaml(plan, result.best, result.baseline, date=date), encoding="utf-8")
-        verify_passed, verify_failed, _ = _verify(path, plan.verify, out / REPORT_SUBDIR)
-        return with_repaired(result, problem, result.best), outcome, verify_passed, verify_failed
-    return with_repaired(result, problem, outcome.best), outcome, verify_passed, verify_failed
-
-
-def _report_files(report_dir: Path) -> list[Path]:
-    """The verify report's files (the last verify run's: each run replaces the folder)."""
-    return sorted(p for p in report_dir.rglob("*") if p.is_file()) if report_dir.is_dir() else []
+        # no point of the line passes: the static optimum stays, as written first, with its failed verify run
+        return with_repaired(result, problem, result.best), outcome, run
+    return with_repaired(result, problem, outcome.best), outcome, run
 
 
 def _drop_stale(out: Path) -> None:
@@ -187,22 +187,16 @@ def _drop_report(report: Path) -> None:
         shutil.rmtree(report)
 
 
-def _verify(path: Path, steps: tuple[str, ...], report_dir: Path) -> tuple[bool, list[str], dict[str, str]]:
-    """Run the optimum's design file through the verify steps (the full design for 'design') and write its report
-    (replacing an earlier verify run's); the failed margins and the step each failed margin belongs to."""
+def _verify(path: Path, steps: tuple[str, ...]) -> DesignRun:
+    """Run the optimum's design file through the verify steps (the full design for 'design')."""
     from inpipe_design.config.loader import load_config
     from inpipe_design.pipeline.cache import StepCache
     from inpipe_design.pipeline.design import STEP_ORDER
     from inpipe_design.pipeline.run import run_design
-    from inpipe_design.report.folder import write_report_folder
 
     config = load_config(path)
     logging.getLogger(__name__).info("verify run of %s", path)
-    run = run_design(config, cache=StepCache(), steps=None if set(steps) == set(STEP_ORDER) else steps)
-    write_report_folder(run, report_dir)
-    failed = [m.name for m in run.failed_margins]
-    steps_of = run.margin_step()
-    return run.passed, failed, {name: steps_of[name] for name in failed if name in steps_of}
+    return run_design(config, cache=StepCache(), steps=None if set(steps) == set(STEP_ORDER) else steps)
 
 
 def outcome_document(outcome: OptimizeOutcome, executor: str) -> dict:
