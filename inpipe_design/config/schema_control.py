@@ -142,6 +142,10 @@ class Trajectory(Section):
     acceleration: Qty("acceleration", gt=0, le=50, doc="ramp of the desired robot velocity") = 0.1
     tilt_time: Qty("time", ge=0, le=60, doc="time of the smooth tilt reference from the start pose to zero "
                    "(0: plain LQR on the tilt)") = 1.0
+    tilt_feedforward: Literal["linear", "nonlinear"] = Field(
+        default="linear", description="torques that keep the body on the tilt reference: 'linear' B2^+ (x2_ref' - "
+        "A2 x2_ref) of eq 19; 'nonlinear' the nonlinear model's M qdd_ref - F(q_ref, qd_ref) = J^T tau with xdd = 0 "
+        "(no axial force from the wheels); docs/control.md")
 
 
 class Control(Section):
@@ -180,6 +184,10 @@ class Encoder(Section):
     mounted_on: Literal["motor", "wheel"] = "motor"
     timer_resolution: Qty("time", ge=0, le=0.1, doc="resolution of the pulse-period timer")
     timeout: Qty("time", gt=0, le=10, doc="no pulse for this long reads as standstill") = 0.1
+    speed_method: Literal["last_period", "mt"] = Field(
+        default="last_period", description="'last_period': eq 25, one pitch over the last pulse period (the paper); "
+        "'mt': the M/T method, (n - 1) pitches over the timer-read time from the first to the last of the n >= 3 "
+        "pulses of a control sample (fewer: the last period); docs/control.md")
 
 
 class Sensors(Section):

@@ -9,7 +9,10 @@ Per sample k (period T_s):
    trajectory (Fig. 12: "the trajectory generator computes the desired values for the stabilizing states"),
    the reference x2_ref(t) runs smoothly from the first estimate to zero in ``tilt_time`` and
    tau = -K (x2_hat - x2_ref) + B2^+ (x2_ref' - A2 x2_ref): the model feedforward keeps the body on the
-   reference, the LQR removes the deviations, and the start avoids the saturated kick of -K x2(0);
+   reference, the LQR removes the deviations, and the start avoids the saturated kick of -K x2(0). With
+   ``control.trajectory.tilt_feedforward: nonlinear`` the feedforward is a given function of (x2_ref, x2_ref')
+   instead (the simulation passes the nonlinear model's J^T tau = M qdd_ref - F, ``sim.mechanics``): the linear
+   one grows wrong with the tilt (at phi = -12.5 deg it asks 1.6 times the model's hold torque);
 3. torque -> voltage: the PID loops already supply the voltage that holds the wheel speed (back EMF and load);
    the LQR torque is added as the extra armature voltage that drives its current through the armature
    resistance, dV_i = R_a tau_lqr,i / (n eta k_t) (quasi-static current: L / R_a is far below T_s). This is
@@ -29,6 +32,7 @@ torques.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -153,6 +157,9 @@ class CombinedController:
     output_limit : float or numpy.ndarray or None, optional
         Voltage saturation +/- [V] per run (broadcast to ``shape``: runs at different supplies); default the PID
         gains' ``output_limit``.
+    feedforward : callable or None, optional
+        Tilt feedforward (x2_ref (..., 4), x2_ref' (..., 4)) -> torques (..., 3) [N*m] in place of the linear
+        B2^+ (x2_ref' - A2 x2_ref); None: the linear one. Used only with a tilt trajectory (A2 given, tilt_time > 0).
 
     References
     ----------
@@ -172,6 +179,7 @@ class CombinedController:
     tilt_time: float = 0.0        # duration T of the tilt trajectory from the start pose to zero [s]
     speed_feedback: str = "mean"  # "mean": every loop sees the mean of the three wheel speeds; "per_wheel": its own
     output_limit: float | np.ndarray | None = None  # saturation per run [V]; None: the PID gains' limit
+    feedforward: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None  # None: linear B2^+ (x2_ref' - A2 x2_ref)
 
     def __post_init__(self):
         wheels = 3 if self.speed_feedback == "per_wheel" else 1
@@ -211,6 +219,8 @@ class CombinedController:
         if self.x2_start is None:
             self.x2_start = np.array(x2_hat, float)
         ref, rate = tilt_reference(t, self.x2_start, self.tilt_time)
+        if self.feedforward is not None:
+            return self.lqr_torque(x2_hat - ref) + self.feedforward(ref, rate)
         rows = [1, 3]  # the acceleration rows of x2' = A2 x2 + B2 tau
         need = (rate - _matvec(self.A2, ref))[..., rows]
         feedforward = _matvec(np.linalg.pinv(np.asarray(self.B2)[..., rows, :]), need)

@@ -12,7 +12,9 @@
   psi = asin(R_10), phi = atan2(R_02, R_22). Near phi = 0 gravity does not see psi: the filter then
   integrates the (bias-corrected) gyro for psi, which is what the real robot does too.
 * :class:`EncoderSpeed`: speed from the time between the last two pulses, v = 2 pi R / (N T_c) (eq 25),
-  T_c counted by a timer of finite resolution, so quantization of both the count and the time shows.
+  T_c counted by a timer of finite resolution, so quantization of both the count and the time shows; or, by
+  the M/T method (``sensors.encoder.speed_method: mt``), (n - 1) pitches over the time from the first to the last
+  of the n >= 3 pulses of a sample, timed by the same timer.
 
 Everything is vectorized over a leading batch shape. Units SI: rad, rad/s, m/s^2, s.
 """
@@ -28,10 +30,14 @@ __all__ = [
     "ImuModel",
     "MahonyFilter",
     "EncoderSpeed",
+    "SPEED_METHODS",
     "pitch_yaw_from_rotation",
     "rotation_pitch_yaw",
     "quaternion_to_rotation",
 ]
+
+#: Encoder speed methods (``sensors.encoder.speed_method``): eq 25's last pulse period, or M/T.
+SPEED_METHODS = ("last_period", "mt")
 
 
 def rotation_pitch_yaw(phi, psi) -> np.ndarray:
@@ -347,7 +353,15 @@ class EncoderSpeed:
 
     ``pulses_per_wheel_turn`` N [1], wheel radius [m], ``timer_resolution`` [s] of the pulse-time counter,
     ``timeout`` [s]: no pulse for that long reads as standstill. The wheel angle is sampled at the controller
-    rate; pulse instants inside a sample interval are found by linear interpolation of the angle.
+    rate; pulse instants inside a sample interval are found by linear interpolation of the angle, and every
+    pulse time is read off the timer (rounded down to a multiple of its resolution).
+
+    ``method`` (``sensors.encoder.speed_method``): ``last_period`` is eq 25, one pitch 2 pi / N over the last
+    pulse period T_c. With a period of a few timer ticks that reading jumps between neighbouring tick counts
+    (0.35 m/s on the bundled design: T_c = 16.9 us against 4 us ticks, readings 0.295 or 0.369 m/s).
+    ``mt`` is the M/T method: when a sample sees n >= 3 pulses, (n - 1) pitches over the timer-read time from
+    the first to the last of them, so the one-tick error is spread over the whole span (here 295 periods,
+    error below 0.1 %); with fewer pulses it falls back to the last period (with 2 pulses both are the same).
 
     Parameters
     ----------
@@ -361,14 +375,27 @@ class EncoderSpeed:
         Time without a pulse after which the speed reads zero [s].
     shape : tuple of int, optional
         Batch shape of the wheels.
+    method : {"last_period", "mt"}, optional
+        Speed from the last pulse period (eq 25, default) or by the M/T method over every pulse of a sample.
+
+    Raises
+    ------
+    ValueError
+        When ``method`` is neither ``last_period`` nor ``mt``.
 
     References
     ----------
-    Kazeminasab et al., eq 25 (v = 2 pi R / (N T_c)).
+    Kazeminasab et al., eq 25 (v = 2 pi R / (N T_c)). M/T method: T. Ohmae et al., "A microprocessor-controlled
+    high-accuracy wide-range speed regulator for motor drives", IEEE Trans. Ind. Electron. 29(3), 1982.
     """
 
     def __init__(self, pulses_per_wheel_turn: float, wheel_radius: float, timer_resolution: float, timeout: float,
-                 shape: tuple[int, ...] = ()):
+                 shape: tuple[int, ...] = (), method: str = "last_period"):
+        if method not in SPEED_METHODS:
+            raise ValueError(f"encoder speed method {method!r}: expected one of {', '.join(SPEED_METHODS)}")
+        self.method = method
+        #: Pitches spanned by the period stored in (previous_time, last_time): 1, or n - 1 after an M/T sample.
+        self.pitches = np.ones(shape)
         self.pitch = 2.0 * math.pi / pulses_per_wheel_turn
         self.wheel_radius = wheel_radius
         self.resolution = timer_resolution
@@ -417,6 +444,14 @@ class EncoderSpeed:
         t_before = t_last - np.abs(self.pitch / safe) * span
         many = np.abs(crossed) >= 2
         one = np.abs(crossed) == 1
+        if self.method == "mt":
+            # M/T: the first level crossed in this sample is count + 1 (forward) or count (backward) of the last
+            # sample; from it to the last level lie |crossed| - 1 pitches.
+            first_level = np.where(crossed > 0, self.count + 1, self.count) * self.pitch
+            spread = np.abs(crossed) >= 3
+            t_first = self.time + (first_level - self.angle) / safe * span
+            t_before = np.where(spread, t_first, t_before)
+            self.pitches = np.where(spread, np.abs(crossed) - 1.0, np.where(crossed != 0, 1.0, self.pitches))
         new_previous = np.where(many, self._quantize(t_before), np.where(one, self.last_time, self.previous_time))
         new_last = np.where(many | one, self._quantize(t_last), self.last_time)
         self.direction = np.where(crossed != 0, np.sign(crossed), self.direction)
@@ -425,5 +460,5 @@ class EncoderSpeed:
         with np.errstate(invalid="ignore"):  # -inf - -inf before the first two pulses
             period = self.last_time - self.previous_time
         valid = np.isfinite(period) & (period > 0) & (t - self.last_time <= self.timeout)
-        speed = np.where(valid, self.pitch * self.wheel_radius / np.where(valid, period, 1.0), 0.0)
+        speed = np.where(valid, self.pitches * self.pitch * self.wheel_radius / np.where(valid, period, 1.0), 0.0)
         return self.direction * speed

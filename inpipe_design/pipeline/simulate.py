@@ -217,6 +217,8 @@ def build_setup(config: DesignConfig, *, drag: DragResult | None, dynamics: Dyna
         tilt_time=ctrl.trajectory.tilt_time,
         voltage_limits={supply: lim.output_limit for supply, lim in corners.items()},
         computation_delay=ctrl.computation_delay,
+        tilt_feedforward=ctrl.trajectory.tilt_feedforward,
+        encoder_speed_method=enc.speed_method,
     )
 
 

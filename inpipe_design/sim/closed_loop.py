@@ -40,6 +40,7 @@ from inpipe_design.control.observer import EncoderSpeed, ImuModel, MahonyFilter,
 from inpipe_design.control.pid import PidGains
 from inpipe_design.sim import progress as sim_progress
 from inpipe_design.sim.disturbance import BatchDisturbances
+from inpipe_design.sim.mechanics import tilt_feedforward
 from inpipe_design.sim.plant import DragLaw, MechanicalModel, MotorElectrics, drag_fluctuation
 
 __all__ = ["SimSetup", "RunBatch", "BatchTrace", "SampledController", "simulate_batch", "resolve_method",
@@ -88,6 +89,11 @@ class SimSetup:
     tilt_time: float = 0.0
     voltage_limits: dict[str, float] | None = None
     computation_delay: int = 0
+    #: ``control.trajectory.tilt_feedforward``: "linear" B2^+ (x2_ref' - A2 x2_ref), "nonlinear" the model's
+    #: J^T tau = M qdd_ref - F (sim.mechanics.tilt_feedforward).
+    tilt_feedforward: str = "linear"
+    #: ``sensors.encoder.speed_method``: "last_period" (eq 25) or "mt" (control.observer.EncoderSpeed).
+    encoder_speed_method: str = "last_period"
 
     @property
     def gravity_world(self) -> np.ndarray:
@@ -295,12 +301,13 @@ class SampledController:
             K=setup.K, pid_gains=setup.pid_gains, wheel_radius=mech.wheel_radius,
             armature_resistance=motors.resistance, torque_per_amp=motors.torque_per_amp,
             acceleration=setup.ramp_acceleration, shape=(B,), speed_feedback=setup.speed_feedback, A2=setup.A2,
-            B2=setup.B2, tilt_time=setup.tilt_time, output_limit=runs.voltage_limits(setup.voltage_limit))
+            B2=setup.B2, tilt_time=setup.tilt_time, output_limit=runs.voltage_limits(setup.voltage_limit),
+            feedforward=_feedforward(setup))
         self.mahony = MahonyFilter(setup.mahony_kp, setup.mahony_ki, ts, shape=(B,), inclination=setup.inclination)
         #: R_w, (B, 1) for a batch of designs (per-run radii, sim.stack) against the (B, 3) wheel arrays.
         self.wheel_radius = _wheel_axis(mech.wheel_radius)
         self.encoders = EncoderSpeed(setup.pulses_per_wheel_turn, self.wheel_radius, setup.timer_resolution,
-                                     setup.encoder_timeout, shape=(B, 3))
+                                     setup.encoder_timeout, shape=(B, 3), method=setup.encoder_speed_method)
         self.pending: deque = deque()  # voltages computed but not yet written (computation delay): oldest next
         self.drag_factor = np.zeros(B)
         self.drag_on = runs.drag_enabled.astype(float)
@@ -349,6 +356,15 @@ class SampledController:
                                             setup.drag_correlation_time)
         self.drag_factor = self.drag_on * np.maximum(0.0, 1.0 + runs.drag_fluctuation * self.fluctuation)
         return voltage
+
+
+def _feedforward(setup: SimSetup):
+    """The controller's tilt feedforward: None for the linear one (the controller's own), else the model's."""
+    if setup.tilt_feedforward == "linear":
+        return None
+    if setup.tilt_feedforward != "nonlinear":
+        raise ValueError(f"tilt_feedforward {setup.tilt_feedforward!r}: expected 'linear' or 'nonlinear'")
+    return tilt_feedforward(setup.mechanics)
 
 
 def simulate_batch(setup: SimSetup, runs: RunBatch, *, open_loop: bool = False) -> BatchTrace:

@@ -22,6 +22,12 @@ A batch of designs (``sim.stack``): the parameters may be arrays (B,) of one val
 array fields; ``wheel_radius`` is then (B,)); the generated code broadcasts them with the states, and the arm
 angles, bump, friction and normal forces take them per run. Such mechanics evaluate batches of exactly B states.
 
+The nonlinear tilt feedforward (``control.trajectory.tilt_feedforward: nonlinear``, :func:`tilt_feedforward`)
+inverts the same evaluation: :meth:`DynamicsMechanics.hold_torque` solves J^T tau = M qddot - F(q, qdot, tau = 0)
+for the three wheel torques that give the accelerations qddot, all three rows (x too), so with xddot = 0 the
+wheels put no net axial force on the body. The lateral friction is left out of it: it is zero at rest (the slip
+velocity J_c qdot is zero) and a damping on the tilt rates otherwise, which the LQR sees as a disturbance.
+
 Normal forces for the slip check are ``DynamicModel.normal_forces`` (massless arm, moments about its hinge,
 weight shared by ``ModelParameters.weight_share``) with the traction's magnitude (the unloading direction).
 """
@@ -33,7 +39,7 @@ import numpy as np
 from inpipe_design.dynamics.model import DynamicModel, load_model, solve_symmetric3
 from inpipe_design.dynamics.parameters import ModelParameters
 
-__all__ = ["DynamicsMechanics", "mechanics_from_parameters"]
+__all__ = ["DynamicsMechanics", "mechanics_from_parameters", "tilt_feedforward"]
 
 
 class DynamicsMechanics:
@@ -116,6 +122,25 @@ class DynamicsMechanics:
             generalized = generalized + q_friction.T
         return np.stack(solve_symmetric3(*mass, *generalized), -1)
 
+    def hold_torque(self, q, qd, qdd, axial_force=0.0) -> np.ndarray:
+        """Wheel torques tau (N, 3) [N*m] that give the accelerations ``qdd``: J^T tau = M qdd - F(q, qd, tau = 0)
+        (module docstring; lateral friction and external forces left out). NaN where a wheel cannot reach the
+        wall or J^T is singular."""
+        mass, forcing, jacobian, _, _ = self._evaluate(q, qd, axial_force)
+        m00, m01, m02, m11, m12, m22 = mass
+        full = np.stack([np.stack([m00, m01, m02], -1), np.stack([m01, m11, m12], -1),
+                         np.stack([m02, m12, m22], -1)], -2)
+        need = np.einsum("nij,nj->ni", full, np.asarray(qdd, float)) - forcing.T
+        with np.errstate(invalid="ignore"):
+            try:
+                return np.linalg.solve(np.transpose(jacobian, (0, 2, 1)), need[..., None])[..., 0]
+            except np.linalg.LinAlgError:  # a singular J^T in the batch: solve run by run, NaN where singular
+                out = np.full(need.shape, np.nan)
+                for n, (jt, b) in enumerate(zip(np.transpose(jacobian, (0, 2, 1)), need, strict=True)):
+                    if np.all(np.isfinite(jt)) and abs(np.linalg.det(jt)) > 0:
+                        out[n] = np.linalg.solve(jt, b)
+                return out
+
     def lateral_friction(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, axial_force=0.0):
         """(slip velocity v_c, lateral force F) (N, 3) each [m/s, N] at a batch of states (``DynamicModel
         .lateral_friction``); zero force with the friction off."""
@@ -134,3 +159,27 @@ class DynamicsMechanics:
 def mechanics_from_parameters(params: ModelParameters) -> DynamicsMechanics:
     """The mechanics of a design's model parameters (the dynamics step's ``DynamicsResult.params``)."""
     return DynamicsMechanics(load_model(), params)
+
+
+def tilt_feedforward(mechanics: DynamicsMechanics):
+    """The nonlinear model's torques along a tilt reference, as a function (x2_ref, x2_ref') -> tau (B, 3) [N*m].
+
+    x2_ref = (phi, phidot, psi, psidot) (B, 4) and its derivative give q = (0, phi, psi), qdot = (0, phidot,
+    psidot) and qddot = (0, phiddot, psiddot); the torques are :meth:`DynamicsMechanics.hold_torque` with no axial
+    force (the speed loop carries the drag). It evaluates its own copy of the mechanics (its own Newton start and
+    memo, the unbumped wall), so it does not disturb the plant's integration.
+    """
+    if not isinstance(mechanics, DynamicsMechanics):
+        raise ValueError(f"control.trajectory.tilt_feedforward = 'nonlinear' needs the generated model's mechanics; "
+                         f"this setup's is a {type(mechanics).__name__}")
+    model = DynamicsMechanics(mechanics.model, mechanics.params)
+
+    def feedforward(ref: np.ndarray, rate: np.ndarray) -> np.ndarray:
+        ref, rate = np.asarray(ref, float), np.asarray(rate, float)
+        zero = np.zeros(ref.shape[0])
+        q = np.stack([zero, ref[:, 0], ref[:, 2]], -1)
+        qd = np.stack([zero, ref[:, 1], ref[:, 3]], -1)
+        qdd = np.stack([zero, rate[:, 1], rate[:, 3]], -1)
+        return model.hold_torque(q, qd, qdd, zero)
+
+    return feedforward
