@@ -3,6 +3,13 @@
 Each function evaluates the derivation's stages in order, with common-subexpression elimination per
 stage (``sympy.cse``); earlier stages' results are plain local variables of later ones. The generated
 module needs only ``math`` and ``numpy``, so loading it from the cache does not import sympy.
+
+The closed loop's right-hand side has its own batch functions, ``motion_batch`` and ``motion_slip_batch``
+(:func:`_pruned_function`): only what it reads (M, F at zero wheel torque, the wheel Jacobian J and the arm
+slopes dbeta/dq; the slip Jacobian J_c in the ``slip`` variant, for the lateral friction), every stage
+assignment those outputs do not need left out (the spring energy's Hessian, the convective wheel terms, J_c),
+and one common-subexpression elimination over all stages at once (the stages repeat many products, l sin beta_i,
+r_O + l sin beta_i, ...): about half the operations of ``dynamics_batch`` (docs/sweeps.md).
 """
 
 from __future__ import annotations
@@ -26,7 +33,8 @@ from inpipe_design.dynamics.symbols import (
 
 __all__ = ["generate_source", "symbolic_texts", "GENERATED_FUNCTIONS"]
 
-GENERATED_FUNCTIONS = ("wall", "dynamics", "linear")
+#: Functions of the generated module; ``motion`` and ``motion_slip`` have a batch variant only.
+GENERATED_FUNCTIONS = ("wall", "dynamics", "linear", "motion", "motion_slip")
 _PARAMS = ", ".join(s.name for s in PARAMETERS.values())
 
 
@@ -69,6 +77,56 @@ def _function(kind, printer, name, args, trig, stages, outputs):
     for stage in stages:
         body += _emit(printer, stage, [])[:-1]
     return lines + body + _emit(printer, [], outputs)
+
+
+def _needed(stages, outputs):
+    """The stage assignments (in order) that ``outputs`` depend on, directly or through other assignments."""
+    needed = set().union(*(sp.sympify(e).free_symbols for e in outputs))
+    kept = []
+    for symbol, expr in reversed([a for stage in stages for a in stage]):
+        if symbol in needed:
+            kept.append((symbol, expr))
+            needed |= expr.free_symbols
+    return kept[::-1]
+
+
+def _pruned_function(printer, name, args, trig, stages, outputs):
+    """Batch function ``name_batch`` of only the stage assignments ``outputs`` need, cse over all of them.
+
+    One ``sympy.cse`` over the kept assignments and the outputs; a common subexpression may use a stage
+    symbol, so each line is written after the lines it reads (the assignments keep their order, a
+    subexpression comes just before its first use).
+    """
+    kept = _needed(stages, outputs)
+    symbols = [s for s, _ in kept]
+    counter = iter(sp.numbered_symbols("_c"))
+    replacements, reduced = sp.cse([e for _, e in kept] + list(outputs), symbols=counter, optimizations=None,
+                                   order="none")
+    definitions = dict(replacements)
+    definitions.update(zip(symbols, reduced[: len(symbols)], strict=True))
+    lines = [f"def {name}_batch({args}, params):", f"    {_PARAMS}, = params"]
+    used = set().union(*(sp.sympify(e).free_symbols for e in [*definitions.values(), *reduced[len(symbols):]]))
+    for angle, (c, s) in trig:
+        lines += [f"    {t.name} = numpy.{f}({angle.name})" for t, f in ((c, "cos"), (s, "sin")) if t in used]
+    written = set()
+
+    def write(symbol):
+        if symbol in written or symbol not in definitions:
+            return
+        written.add(symbol)
+        expr = definitions[symbol]
+        for dep in sorted(expr.free_symbols, key=lambda s: s.name):
+            write(dep)
+        lines.append(f"    {symbol.name} = {printer.doprint(expr)}")
+
+    for symbol in symbols:
+        write(symbol)
+    for expr in reduced[len(symbols):]:
+        for dep in sorted(sp.sympify(expr).free_symbols, key=lambda s: s.name):
+            write(dep)
+    returned = ", ".join(printer.doprint(e) for e in reduced[len(symbols):])
+    lines.append(f"    return ({returned},)")
+    return lines
 
 
 def symbolic_texts(d: Derivation) -> tuple[dict, dict]:
@@ -137,7 +195,8 @@ def generate_source(d: Derivation, key: str) -> str:
     -------
     str
         Source of a module with ``wall``, ``dynamics`` and ``linear`` functions in scalar (``math``) and batch
-        (``numpy``) variants, plus the symbolic texts.
+        (``numpy``) variants, the closed loop's ``motion_batch`` and ``motion_slip_batch``, plus the symbolic
+        texts.
     """
     printers = _printers()
     tilt_trig = [(q, TRIG[q]) for q in COORDINATES[1:]]
@@ -161,6 +220,13 @@ def generate_source(d: Derivation, key: str) -> str:
     lin_stages = [[(d.beta0, d.beta0_expr)], [(d.spring_length_eq, d.spring_length_eq_expr)]]
     lin_outputs = [*d.A, *d.B, *d.stiffness_matrix, *d.mass_matrix_0, *d.damping_matrix_0, *d.residual_0,
                    d.beta0, d.spring_length_eq, *d.slip_jacobian_0]
+    # The closed loop's right-hand side (module docstring): the wheel torques enter as J^T tau outside.
+    no_torque = {tau: 0 for tau in TORQUES}
+    motion_outputs = [*dyn_outputs[:6], *[f.xreplace(no_torque) for f in d.forcing],
+                      *[d.wheel_jacobian[i, k] for i in range(N_WHEELS) for k in range(3)],
+                      *[sp.Symbol(f"{b.name}_{q.name}") for b in ARM_ANGLES for q in COORDINATES[1:]]]
+    slip_outputs = [d.slip_jacobian[i, k] for i in range(N_WHEELS) for k in range(3)]
+    motion_args = ", ".join(s.name for s in (*COORDINATES, *RATES, *ARM_ANGLES, AXIAL_FORCE))
     for kind, printer in printers.items():
         wall_trig = tilt_trig + [(b, ARM_TRIG[b]) for b in ARM_ANGLES]
         out += _function(kind, printer, "wall", ", ".join(s.name for s in (COORDINATES[1], COORDINATES[2],
@@ -172,4 +238,10 @@ def generate_source(d: Derivation, key: str) -> str:
         out.append("")
         out += _function(kind, printer, "linear", "", [], lin_stages, lin_outputs)
         out.append("")
+        if kind == "batch":
+            out += _pruned_function(printer, "motion", motion_args, wall_trig, stages, motion_outputs)
+            out.append("")
+            out += _pruned_function(printer, "motion_slip", motion_args, wall_trig, stages,
+                                    motion_outputs + slip_outputs)
+            out.append("")
     return "\n".join(out) + "\n"

@@ -40,7 +40,8 @@ INPUT_NAMES = ("tau1", "tau2", "tau3")
 STABILIZING_STATES = ("phi", "phidot", "psi", "psidot")
 #: Paper eq 20 as printed: y2 = C2 x2 picks phidot and psi (an odd pair; docs/model.md).
 C2 = np.array([[0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
-_REQUIRED = tuple(f"{n}_{k}" for n in ("wall", "dynamics", "linear") for k in ("scalar", "batch"))
+_REQUIRED = (*(f"{n}_{k}" for n in ("wall", "dynamics", "linear") for k in ("scalar", "batch")), "motion_batch",
+             "motion_slip_batch")
 _NEWTON_TOL = 1e-13
 _NEWTON_MAX = 40
 
@@ -416,6 +417,41 @@ class DynamicModel:
         return self._m.dynamics_batch(q[..., 0], q[..., 1], q[..., 2], qd[..., 0], qd[..., 1], qd[..., 2],
                                       beta[..., 0], beta[..., 1], beta[..., 2], tau[..., 0], tau[..., 1],
                                       tau[..., 2], axial_force, _values(params))
+
+    def motion_batch(self, q, qd, beta, axial_force, params, *, slip: bool = False) -> tuple:
+        """The closed loop's terms of M(q) qddot = F at a batch of states, one generated-code call.
+
+        What ``sim.mechanics`` reads and nothing else (``codegen``, ``motion_batch``): the upper triangle of M,
+        F at zero wheel torque (the torques enter as J^T tau, paper eq 2), J = dtheta/dq and the arm slopes
+        dbeta_i/dq; with ``slip`` the slip Jacobian J_c as well. The same expressions as
+        :meth:`dynamics_batch` (to round-off: the common subexpressions are grouped differently).
+
+        Parameters
+        ----------
+        q : numpy.ndarray
+            Coordinates (..., 3) = (x, phi, psi) [m, rad, rad].
+        qd : numpy.ndarray
+            Their rates (..., 3) [m/s, rad/s, rad/s].
+        beta : numpy.ndarray
+            Arm angles at the tilt (..., 3) [rad].
+        axial_force : numpy.ndarray
+            External axial force (...) [N].
+        params : ModelParameters or sequence of float
+            Model parameters [SI], as :class:`ModelParameters` or its :meth:`~ModelParameters.values` tuple.
+        slip : bool, optional
+            Also return J_c (for the lateral friction).
+
+        Returns
+        -------
+        tuple
+            24 entries [SI], 33 with ``slip``: M's upper triangle (6) [kg, kg*m, kg*m^2], F at tau = 0 (3)
+            [N, N*m], J (9, row-major: wheel i, coordinate k) [rad/m, -], dbeta_i/dphi and dbeta_i/dpsi
+            (6, wheel by wheel) [-] and J_c (9, row-major) [-, m/rad]; entries may be scalars where they do not
+            depend on the state.
+        """
+        function = self._m.motion_slip_batch if slip else self._m.motion_batch
+        return function(q[..., 0], q[..., 1], q[..., 2], qd[..., 0], qd[..., 1], qd[..., 2], beta[..., 0],
+                        beta[..., 1], beta[..., 2], axial_force, _values(params))
 
     @staticmethod
     def normal_forces(beta, traction, params) -> np.ndarray:

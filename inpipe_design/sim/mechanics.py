@@ -1,7 +1,8 @@
 """The dynamics step's nonlinear model (``inpipe_design.dynamics.model``) as the closed loop's mechanics.
 
 One evaluation of the generated batch code per right-hand side: the arm angles beta_i(phi, psi) by Newton
-(``DynamicModel.arm_angles_batch``), then M(q), F(q, qdot, tau = 0, F_x) and the wheel Jacobian J = dtheta/dq.
+(``DynamicModel.arm_angles_batch``), then M(q), F(q, qdot, tau = 0, F_x) and the wheel Jacobian J = dtheta/dq
+(``DynamicModel.motion_batch``: only these terms, the slip Jacobian only with the lateral friction on).
 The wheel torques enter linearly as generalized forces Q = J^T tau (paper eq 2), so the wheel rates
 theta_dot = J qdot (needed for the back EMF, which sets tau) and the accelerations
 M qddot = F(tau = 0) + J^T tau come from the same evaluation (tests/sim_test.py checks this against
@@ -53,24 +54,28 @@ class DynamicsMechanics:
         #: Radial inward offset of the wall under each wheel (B, 3) [m] (a joint bump); None: the pipe's wall.
         self.wall_offset: np.ndarray | None = None
 
-    def _evaluate(self, q: np.ndarray, qd: np.ndarray, axial_force) -> tuple[np.ndarray, ...]:
-        """(M entries (6, N), F at tau = 0 (3, N), J (N, 3, 3), beta (N, 3), J_c (N, 3, 3)) at a batch of states."""
+    def _evaluate(self, q: np.ndarray, qd: np.ndarray, axial_force, slip: bool = False) -> tuple:
+        """(M entries (6), F at tau = 0 (3), J (N, 3, 3), beta (N, 3), J_c (N, 3, 3) or None) at a batch of
+        states: one ``DynamicModel.motion_batch`` call; J_c only with the lateral friction on or ``slip``. The
+        last states' terms are kept: the closed loop asks for the wheel rates and the accelerations of one state."""
         offset = b"" if self.wall_offset is None else np.asarray(self.wall_offset).tobytes()
         key = (q.tobytes(), qd.tobytes(), np.asarray(axial_force).tobytes(), offset)
-        if self._memo is not None and self._memo[0] == key:
+        slip = slip or self._friction
+        if self._memo is not None and self._memo[0] == key and (self._memo[1][4] is not None or not slip):
             return self._memo[1]
         n = q.shape[0]
         beta = self.arm_angles(q[:, 1], q[:, 2])
         force = np.broadcast_to(np.asarray(axial_force, float), (n,))
-        # Outputs M (6 upper entries), F (3), J (9 row-major), convective (3), J_c (9 row-major)
-        # (DynamicModel.dynamics_batch).
-        out = self.model.dynamics_batch(q, qd, beta, np.zeros((n, 3)), force, self.values)
-        full = [np.broadcast_to(np.asarray(v, float), (n,)) for v in out]
-        mass = np.stack(full[0:6])
-        forcing = np.stack(full[6:9])
-        jacobian = np.stack(full[9:18], -1).reshape(n, 3, 3)
-        slip_jacobian = np.stack(full[21:30], -1).reshape(n, 3, 3)
-        result = (mass, forcing, jacobian, beta, slip_jacobian)
+        out = self.model.motion_batch(q, qd, beta, force, self.values, slip=slip)
+        jacobian = np.empty((n, 3, 3))
+        for k in range(9):  # entries may be scalars (the x column 1 / R_w): assignment broadcasts them
+            jacobian[:, k // 3, k % 3] = out[9 + k]
+        slip_jacobian = None
+        if slip:
+            slip_jacobian = np.empty((n, 3, 3))
+            for k in range(9):
+                slip_jacobian[:, k // 3, k % 3] = out[24 + k]
+        result = (out[0:6], out[6:9], jacobian, beta, slip_jacobian)
         self._memo = (key, result)
         return result
 
@@ -108,7 +113,9 @@ class DynamicsMechanics:
     def accelerations(self, q, qd, tau, axial_force, generalized_force=None) -> np.ndarray:
         """qddot (N, 3); ``generalized_force`` (N, 3) [N, N*m, N*m] is an external force on (x, phi, psi)."""
         mass, forcing, jacobian, beta, slip_jacobian = self._evaluate(q, qd, axial_force)
-        generalized = forcing + np.einsum("nij,ni->jn", jacobian, tau)
+        generalized = np.einsum("nij,ni->jn", jacobian, tau)
+        for k in range(3):
+            generalized[k] += forcing[k]
         if generalized_force is not None:
             generalized = generalized + np.asarray(generalized_force, float).T
         if self._friction:
@@ -119,7 +126,7 @@ class DynamicsMechanics:
     def lateral_friction(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, axial_force=0.0):
         """(slip velocity v_c, lateral force F) (N, 3) each [m/s, N] at a batch of states (``DynamicModel
         .lateral_friction``); zero force with the friction off."""
-        _, _, jacobian, beta, slip_jacobian = self._evaluate(q, qd, axial_force)
+        _, _, jacobian, beta, slip_jacobian = self._evaluate(q, qd, axial_force, slip=True)
         slip, _, force, _ = self.model.lateral_friction(beta, qd, tau, jacobian, slip_jacobian, self.params)
         return slip, force
 
