@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import sympy as sp
 from sympy.printing.numpy import NumPyPrinter
+from sympy.printing.precedence import PRECEDENCE
 from sympy.printing.pycode import PythonCodePrinter
 
 from inpipe_design.dynamics.derivation import Derivation
@@ -36,6 +37,71 @@ __all__ = ["generate_source", "symbolic_texts", "GENERATED_FUNCTIONS"]
 #: Functions of the generated module; ``motion`` and ``motion_slip`` have a batch variant only.
 GENERATED_FUNCTIONS = ("wall", "dynamics", "linear", "motion", "motion_slip")
 _PARAMS = ", ".join(s.name for s in PARAMETERS.values())
+
+
+class _ArrayPrinter(NumPyPrinter):
+    """NumPy printer that spends as few array operations as it can on an expression whose ``scalars`` (the
+    parameters and what depends on them only) are plain numbers, for the pruned batch functions.
+
+    Python evaluates ``a*b*c`` and ``a + b + c`` from the left, one array operation per operator once an array
+    is in: a product prints its numeric and scalar factors first as one parenthesized factor (one array
+    operation instead of one per factor), a sum its scalar terms first as one term, negative terms as
+    subtractions (``a - b*c``, not ``-b*c + a`` whose unary minus is an array operation), a reciprocal as a
+    division and a numeric constant (sqrt(3)) as its float, not a ``numpy.sqrt`` call per evaluation. The value
+    is the same expression's, only the rounding of the regrouped operations differs.
+    """
+
+    def __init__(self, scalars):
+        super().__init__({"fully_qualified_modules": True})
+        self.scalars = set(scalars)
+
+    def _scalar(self, expr) -> bool:
+        return expr.free_symbols <= self.scalars
+
+    def _print_Pow(self, expr, rational=False):
+        if expr.is_number and not expr.is_Rational:
+            return repr(float(expr.evalf(30)))
+        if expr.exp == -1:
+            return f"1/{self.parenthesize(expr.base, PRECEDENCE['Pow'])}"
+        return super()._print_Pow(expr, rational=rational)
+
+    def _print_Mul(self, expr):
+        coefficient, factors = expr.as_coeff_mul()
+        if coefficient < 0:
+            return f"-{self.parenthesize(-expr, PRECEDENCE['Mul'])}"
+        scalar = [f for f in factors if self._scalar(f)]
+        array = [f for f in factors if not self._scalar(f)]
+        if not array or (not scalar and coefficient == 1):
+            return super()._print_Mul(expr)
+        numerator = [f for f in array if not (f.is_Pow and f.exp == -1)]
+        denominator = [f.base for f in array if f.is_Pow and f.exp == -1]
+        lead = sp.Mul(coefficient, *scalar)
+        parts = [] if lead == 1 else [self.parenthesize(lead, PRECEDENCE["Atom"] + 1)]
+        parts += [self.parenthesize(f, PRECEDENCE["Mul"]) for f in numerator]
+        text = "*".join(parts) if parts else "1"
+        for f in denominator:
+            text += f"/{self.parenthesize(f, PRECEDENCE['Mul'])}"
+        return text
+
+    def _print_Add(self, expr, order=None):
+        terms = list(self._as_ordered_terms(expr, order=order))
+        scalar = [t for t in terms if self._scalar(t)]
+        array = [t for t in terms if not self._scalar(t)]
+        if not array:
+            return super()._print_Add(expr, order=order)
+        positive = [t for t in array if not t.could_extract_minus_sign()]
+        negative = [-t for t in array if t.could_extract_minus_sign()]
+        if scalar:
+            text = self.parenthesize(sp.Add(*scalar), PRECEDENCE["Atom"] + 1)
+        elif positive:
+            text = self.parenthesize(positive.pop(0), PRECEDENCE["Add"])
+        else:
+            text = f"-{self.parenthesize(negative.pop(0), PRECEDENCE['Mul'])}"
+        for t in positive:
+            text += f" + {self.parenthesize(t, PRECEDENCE['Add'])}"
+        for t in negative:
+            text += f" - {self.parenthesize(t, PRECEDENCE['Add'])}"
+        return text
 
 
 def _printers():
@@ -90,7 +156,7 @@ def _needed(stages, outputs):
     return kept[::-1]
 
 
-def _pruned_function(printer, name, args, trig, stages, outputs):
+def _pruned_function(name, args, trig, stages, outputs):
     """Batch function ``name_batch`` of only the stage assignments ``outputs`` need, cse over all of them.
 
     One ``sympy.cse`` over the kept assignments and the outputs; a common subexpression may use a stage
@@ -104,6 +170,11 @@ def _pruned_function(printer, name, args, trig, stages, outputs):
                                    order="none")
     definitions = dict(replacements)
     definitions.update(zip(symbols, reduced[: len(symbols)], strict=True))
+    scalars = set(PARAMETERS.values())
+    for symbol, expr in replacements:  # cse's order: a replacement uses earlier ones only
+        if expr.free_symbols <= scalars:
+            scalars.add(symbol)
+    printer = _ArrayPrinter(scalars)
     lines = [f"def {name}_batch({args}, params):", f"    {_PARAMS}, = params"]
     used = set().union(*(sp.sympify(e).free_symbols for e in [*definitions.values(), *reduced[len(symbols):]]))
     for angle, (c, s) in trig:
@@ -239,9 +310,8 @@ def generate_source(d: Derivation, key: str) -> str:
         out += _function(kind, printer, "linear", "", [], lin_stages, lin_outputs)
         out.append("")
         if kind == "batch":
-            out += _pruned_function(printer, "motion", motion_args, wall_trig, stages, motion_outputs)
+            out += _pruned_function("motion", motion_args, wall_trig, stages, motion_outputs)
             out.append("")
-            out += _pruned_function(printer, "motion_slip", motion_args, wall_trig, stages,
-                                    motion_outputs + slip_outputs)
+            out += _pruned_function("motion_slip", motion_args, wall_trig, stages, motion_outputs + slip_outputs)
             out.append("")
     return "\n".join(out) + "\n"

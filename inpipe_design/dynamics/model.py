@@ -44,6 +44,9 @@ _REQUIRED = (*(f"{n}_{k}" for n in ("wall", "dynamics", "linear") for k in ("sca
              "motion_slip_batch")
 _NEWTON_TOL = 1e-13
 _NEWTON_MAX = 40
+#: Newton on the arm angles stops when the error its last step leaves, C s^2 with C = |s| / |s_previous|^2 (the
+#: quadratic convergence measured by the last two steps), is below this [rad]: round-off on beta ~ 0.5 rad.
+_NEWTON_LEFT = 1e-16
 
 
 class ModelDomainError(ValueError):
@@ -317,7 +320,9 @@ class DynamicModel:
         """beta_i for arrays of tilts, shape (..., 3); NaN where a wheel cannot reach the wall.
 
         Newton's method from ``start`` (..., 3) where given and finite (e.g. the previous solution of an
-        integrator: 1-2 steps instead of ~5), else from the upright angle.
+        integrator: 1-3 steps instead of ~5), else from the upright angle; it stops when the step is below 1e-13
+        rad or, from the second step on, when the error the step leaves by the quadratic convergence the last two
+        steps show, |s|^3 / |s_previous|^2, is below 1e-16 rad (round-off).
 
         Parameters
         ----------
@@ -338,29 +343,53 @@ class DynamicModel:
         """
         p = _values(params)
         phi, psi = np.broadcast_arrays(np.asarray(phi, float), np.asarray(psi, float))
-        shape = phi.shape
-        per_element = any(np.ndim(v) for v in p)
-        upright = np.broadcast_to(np.asarray(upright_arm_angle(p), float).reshape(-1), (phi.size,))
-        b = np.repeat(upright[:, None], 3, axis=1)
+        shape, size = phi.shape, phi.size
+        per_element = any(type(v) is not float and np.ndim(v) for v in p)
         if start is not None and np.shape(start) == shape + (3,):
             # Per element: a run of a batch that left the domain (NaN) starts from upright, the others keep their
             # warm start.
-            warm = np.asarray(start, float).reshape(-1, 3)
-            b = np.where(np.isfinite(warm), warm, b)
+            b = np.array(start, float).reshape(-1, 3)
+            cold = ~np.isfinite(b)
+        else:
+            b = np.empty((size, 3))
+            cold = np.ones((size, 3), bool)
+        if cold.any():
+            upright = np.broadcast_to(np.asarray(upright_arm_angle(p), float).reshape(-1, 1), (size, 3))
+            b[cold] = upright[cold]
         phi_flat, psi_flat = phi.ravel(), psi.ravel()
         wall = self._m.wall_batch
         # Only the elements not yet converged are iterated: one slow element (a run at the edge of the domain)
-        # must not cost the whole batch its iterations. A NaN step (no contact) counts as done, as before.
-        active = np.arange(phi.size)
+        # must not cost the whole batch its iterations. A NaN step (no contact) counts as done, as before. An
+        # element is done when its step is below _NEWTON_TOL or, from the second step on, when the error the
+        # step leaves (quadratic convergence: about |s|^3 / |s_previous|^2) is below _NEWTON_LEFT.
+        active = None  # None: every element (no indexing while all iterate)
+        previous = None
         for _ in range(_NEWTON_MAX):
-            if active.size == 0:
-                break
-            p_active = _subset(p, active, phi.size) if per_element else p
-            out = wall(phi_flat[active], psi_flat[active], b[active, 0], b[active, 1], b[active, 2], p_active)
-            steps = np.stack([np.broadcast_to(np.asarray(out[i] / out[3 + i], float), active.shape)
-                              for i in range(3)], -1)
-            b[active] -= steps
-            active = active[np.any(np.abs(steps) >= _NEWTON_TOL, axis=1)]
+            if active is None:
+                out = wall(phi_flat, psi_flat, b[:, 0], b[:, 1], b[:, 2], p)
+                steps = np.empty((size, 3))
+            else:
+                if active.size == 0:
+                    break
+                p_active = _subset(p, active, size) if per_element else p
+                out = wall(phi_flat[active], psi_flat[active], b[active, 0], b[active, 1], b[active, 2], p_active)
+                steps = np.empty((active.size, 3))
+            for i in range(3):
+                steps[:, i] = out[i] / out[3 + i]
+            if active is None:
+                b -= steps
+            else:
+                b[active] -= steps
+            size_now = np.max(np.abs(steps), axis=1)
+            going = size_now >= _NEWTON_TOL
+            if previous is not None:
+                going &= ~(size_now**3 < _NEWTON_LEFT * previous**2)
+            if going.all():
+                previous = size_now
+                continue
+            keep = np.flatnonzero(going)
+            active = keep if active is None else active[keep]
+            previous = size_now[keep]
         beta = b.reshape(shape + (3,))
         beta[(beta <= 0.0) | (beta >= math.pi / 2)] = np.nan
         return beta

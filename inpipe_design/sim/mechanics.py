@@ -48,6 +48,7 @@ class DynamicsMechanics:
         self.wheel_radius = params.wheel_radius
         self._memo: tuple | None = None
         self._beta_last: np.ndarray | None = None
+        self._beta_key: tuple | None = None
         self._friction = bool(np.any(np.asarray(params.lateral_friction_coefficient) != 0.0))
         #: The lateral friction's damping mu N / v_reg makes the tilt rates stiff (``closed_loop.resolve_method``).
         self.stiff = self._friction
@@ -81,14 +82,19 @@ class DynamicsMechanics:
 
     def arm_angles(self, phi: np.ndarray, psi: np.ndarray) -> np.ndarray:
         """beta_i (N, 3) from the wall contact g_i = 0 (``DynamicModel.arm_angles_batch``), Newton's method
-        started from the previous solution (the state moves little between evaluations). NaN where a wheel
-        cannot reach the wall. With a ``wall_offset`` the bumped contact of that wheel is solved from there."""
-        beta = self.model.arm_angles_batch(phi, psi, self.values, start=self._beta_last)
+        started from the previous solution (the state moves little between evaluations); the same tilt as the last
+        call (the normal forces at a sample) returns the last solution. NaN where a wheel cannot reach the wall.
+        With a ``wall_offset`` the bumped contact of that wheel is solved from there."""
         offset = self.wall_offset
+        key = (np.asarray(phi).tobytes(), np.asarray(psi).tobytes(),
+               b"" if offset is None else np.asarray(offset).tobytes())
+        if self._beta_last is not None and self._beta_key == key:  # the same tilt again (the normal forces)
+            return self._beta_last.copy()
+        beta = self.model.arm_angles_batch(phi, psi, self.values, start=self._beta_last)
         if offset is not None and np.shape(offset) == np.shape(beta) and np.any(offset != 0.0):
             beta = self._bumped_arm_angles(phi, psi, beta, np.asarray(offset, float))
-        self._beta_last = beta
-        return beta
+        self._beta_last, self._beta_key = beta, key
+        return beta.copy()
 
     def _bumped_arm_angles(self, phi, psi, beta, offset) -> np.ndarray:
         """Newton on g_i + (H - R_w)^2 - (H - R_w - delta_i)^2 = 0 from the unbumped angles (module docstring)."""
