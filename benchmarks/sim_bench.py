@@ -15,6 +15,11 @@ desired velocity 0.2 m/s, 10 s each, dry pipe (experiment conditions).
 
 ``--workers`` processes each run one vectorized batch (2 by default, the target machine's cores).
 
+``--baseline-src DIR`` also times both batches with the package sources in DIR (e.g. ``git archive <commit>
+inpipe_design configs | tar -x -C DIR``: the code before a change), each in a child process in the same run, so that the
+fixed-step batch is compared with the RK45 batch of that code ("today's batch time" of issue 14) as well as with
+the RK45 batch of this code, which a cheaper right-hand side speeds up too.
+
 Prints wall times and the ratios (how many times faster the batch is). Run:
 ``python benchmarks/sim_bench.py [--runs 1000] [--loop-runs 5] [--duration 10]``.
 """
@@ -22,8 +27,11 @@ Prints wall times and the ratios (how many times faster the batch is). Run:
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -72,6 +80,20 @@ def _cpu_seconds() -> float:
     return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
+def _child_batch(args, method: str) -> tuple[float, float, np.ndarray]:
+    """(wall [s], CPU [s] of the batch and its workers, band entry times) of one batch run by this script in a
+    child process with the package sources of ``--baseline-src``."""
+    env = dict(os.environ, PYTHONPATH=os.path.abspath(args.baseline_src))
+    command = [sys.executable, os.path.abspath(__file__), "--child", method, "--runs", str(args.runs),
+               "--duration", str(args.duration), "--range-deg", str(args.range_deg), "--workers", str(args.workers)]
+    done = subprocess.run(command, env=env, capture_output=True, text=True, check=True)
+    out = json.loads(done.stdout.strip().splitlines()[-1])
+    if not out["package"].startswith(os.path.abspath(args.baseline_src)):
+        raise SystemExit(f"the child imported {out['package']}, not the sources in {args.baseline_src}")
+    entry = np.array([math.nan if v is None else v for v in out["entry"]])
+    return out["wall"], out["cpu"], entry
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=1000)
@@ -80,7 +102,24 @@ def main() -> None:
     parser.add_argument("--range-deg", type=float, default=10.0)
     parser.add_argument("--workers", type=int, default=2, help="processes for the batch (each one vectorized)")
     parser.add_argument("--skip-loop", action="store_true", help="skip the per-run loop and python-control")
+    parser.add_argument("--baseline-src", default=None,
+                        help="also time both batches with the inpipe_design sources in this folder (child processes)")
+    parser.add_argument("--child", default=None, help=argparse.SUPPRESS)  # one batch with this method, JSON out
     args = parser.parse_args()
+
+    if args.child:
+        import inpipe_design
+
+        config = load_config(None, [f"simulation.method={args.child}"])
+        start = time.perf_counter()
+        cpu_before = _cpu_seconds()
+        result = monte_carlo_design(config, runs=args.runs, phi_range=math.radians(args.range_deg),
+                                    psi_range=math.radians(args.range_deg), velocity=0.2, duration=args.duration,
+                                    drag_enabled=False, workers=args.workers)
+        print(json.dumps({"wall": time.perf_counter() - start, "cpu": _cpu_seconds() - cpu_before,
+                          "package": inpipe_design.__file__,
+                          "entry": [None if not math.isfinite(v) else v for v in result.column("band_entry_time_s")]}))
+        return
 
     config = load_config()
     setup = design_setup(config)
@@ -110,6 +149,19 @@ def main() -> None:
     print(f"  band entry, fixed vs adaptive: largest difference "
           f"{np.max(np.abs(entry[both] - adaptive_entry[both])) if both.any() else math.nan:.3g} s over "
           f"{both.sum()} runs; entering: {np.isfinite(entry).sum()} / {np.isfinite(adaptive_entry).sum()}")
+    if args.baseline_src:
+        baseline = {method: _child_batch(args, method) for method in ("RK45", "RK4")}
+        (old_rk45_wall, old_rk45_cpu, _), (old_rk4_wall, old_rk4_cpu, old_entry) = baseline["RK45"], baseline["RK4"]
+        print(f"  sources {args.baseline_src} (child processes, same run):")
+        print(f"    batch, adaptive RK45 rtol {setup.rtol:g}  {old_rk45_wall:8.2f} s wall  {old_rk45_cpu:8.2f} s CPU")
+        print(f"    batch, RK4 fixed step          {old_rk4_wall:8.2f} s wall  {old_rk4_cpu:8.2f} s CPU")
+        print(f"  this code's RK4 batch / those sources' RK45 batch: wall {batch_time / old_rk45_wall:.3f}, CPU "
+              f"{batch_cpu / old_rk45_cpu:.3f} (target <= 0.333); / their RK4 batch: wall "
+              f"{batch_time / old_rk4_wall:.3f}, CPU {batch_cpu / old_rk4_cpu:.3f}")
+        same = np.isfinite(entry) & np.isfinite(old_entry)
+        print(f"  band entry, this RK4 vs those sources' RK4: largest difference "
+              f"{np.max(np.abs(entry[same] - old_entry[same])) if same.any() else math.nan:.3g} s over "
+              f"{same.sum()} runs; entering: {np.isfinite(entry).sum()} / {np.isfinite(old_entry).sum()}")
     if args.skip_loop:
         return
 

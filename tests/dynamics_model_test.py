@@ -161,3 +161,52 @@ def test_tilt_stiffness_matches_closed_form(model, radius_in):
     k = 1.5 * (p.stiffness * d * d + tension * curvature
                + tension * d * (l_arm * c / (p.pipe_radius - p.wheel_radius) - r_o / (l_arm * c)))
     assert model.linearize(p).tilt_stiffness_N_m_per_rad == pytest.approx(k, rel=1e-10)
+
+
+def _random_states(n, seed=3):
+    rng = np.random.default_rng(seed)
+    q = np.column_stack([rng.uniform(-1, 1, n), rng.uniform(-0.15, 0.15, n), rng.uniform(-0.15, 0.15, n)])
+    return q, rng.uniform(-1.5, 1.5, (n, 3)), rng.uniform(-20, 20, n)
+
+
+@pytest.mark.parametrize("per_element", [False, True], ids=["one-design", "batch-of-designs"])
+def test_motion_batch_equals_the_full_generated_dynamics(model, per_element):
+    """The closed loop's pruned, regrouped terms (motion_batch, motion_slip_batch) against the unpruned
+    dynamics_batch, generated stage by stage: the same expressions, so equal to round-off."""
+    n = 64
+    q, qd, force = _random_states(n)
+    params = TILTED.with_(lateral_friction_coefficient=0.4)
+    if per_element:
+        rng = np.random.default_rng(5)
+        params = params.with_(mass=rng.uniform(1.5, 2.5, n), stiffness=rng.uniform(3e4, 5e4, n),
+                              com_offset=rng.uniform(0.0, 0.04, n))
+    beta = model.arm_angles_batch(q[:, 1], q[:, 2], params)
+    full = [np.broadcast_to(v, (n,)) for v in model.dynamics_batch(q, qd, beta, np.zeros((n, 3)), force, params)]
+    slopes = model.motion_batch(q, qd, beta, force, params)[18:24]
+    for slip in (False, True):
+        pruned = [np.broadcast_to(v, (n,)) for v in model.motion_batch(q, qd, beta, force, params, slip=slip)]
+        assert len(pruned) == (33 if slip else 24)
+        expected = full[:18] + (full[21:30] if slip else [])
+        got = pruned[:18] + (pruned[24:33] if slip else [])
+        for k, (e, g) in enumerate(zip(expected, got, strict=True)):
+            np.testing.assert_allclose(g, e, rtol=0, atol=1e-12 * max(np.abs(e).max(), 1e-12), err_msg=f"entry {k}")
+    # the arm slopes against central differences of the arm angles
+    h = 1e-6
+    for column, (dphi, dpsi) in enumerate(((h, 0.0), (0.0, h))):
+        fd = (model.arm_angles_batch(q[:, 1] + dphi, q[:, 2] + dpsi, params)
+              - model.arm_angles_batch(q[:, 1] - dphi, q[:, 2] - dpsi, params)) / (2 * h)
+        np.testing.assert_allclose(np.stack(slopes[column::2], -1), fd, atol=1e-7)
+
+
+def test_arm_angles_batch_warm_start_converges_to_the_cold_solution(model):
+    """Newton from a start off by up to 0.05 rad stops (quadratic-convergence test) at the cold solution from the
+    upright angle, to round-off, and the wall contact g_i = 0 holds there."""
+    q, _, _ = _random_states(200, seed=11)
+    cold = model.arm_angles_batch(q[:, 1], q[:, 2], TILTED)
+    start = cold + np.random.default_rng(2).uniform(-0.05, 0.05, cold.shape)
+    start[:3] = np.nan  # a run that left the domain restarts from upright
+    warm = model.arm_angles_batch(q[:, 1], q[:, 2], TILTED, start=start)
+    np.testing.assert_allclose(warm, cold, rtol=0, atol=1e-15)
+    residual = model.wall_batch(q[:, 1], q[:, 2], *warm.T, TILTED)[:3]
+    reach = TILTED.pipe_radius - TILTED.wheel_radius
+    assert np.max(np.abs(residual)) < 1e-14 * reach**2

@@ -361,26 +361,26 @@ class DynamicModel:
         # Only the elements not yet converged are iterated: one slow element (a run at the edge of the domain)
         # must not cost the whole batch its iterations. A NaN step (no contact) counts as done, as before. An
         # element is done when its step is below _NEWTON_TOL or, from the second step on, when the error the
-        # step leaves (quadratic convergence: about |s|^3 / |s_previous|^2) is below _NEWTON_LEFT.
+        # step leaves (quadratic convergence: about |s|^3 / |s_previous|^2) is below _NEWTON_LEFT. The angles
+        # are iterated as three contiguous arrays (the generated code runs faster on them than on columns).
+        angles = [np.ascontiguousarray(b[:, i]) for i in range(3)]
         active = None  # None: every element (no indexing while all iterate)
         previous = None
         for _ in range(_NEWTON_MAX):
             if active is None:
-                out = wall(phi_flat, psi_flat, b[:, 0], b[:, 1], b[:, 2], p)
-                steps = np.empty((size, 3))
+                out = wall(phi_flat, psi_flat, *angles, p)
+                steps = [out[i] / out[3 + i] for i in range(3)]
+                for i in range(3):
+                    angles[i] -= steps[i]
             else:
                 if active.size == 0:
                     break
                 p_active = _subset(p, active, size) if per_element else p
-                out = wall(phi_flat[active], psi_flat[active], b[active, 0], b[active, 1], b[active, 2], p_active)
-                steps = np.empty((active.size, 3))
-            for i in range(3):
-                steps[:, i] = out[i] / out[3 + i]
-            if active is None:
-                b -= steps
-            else:
-                b[active] -= steps
-            size_now = np.max(np.abs(steps), axis=1)
+                out = wall(phi_flat[active], psi_flat[active], *(a[active] for a in angles), p_active)
+                steps = [out[i] / out[3 + i] for i in range(3)]
+                for i in range(3):
+                    angles[i][active] -= steps[i]
+            size_now = np.maximum(np.maximum(np.abs(steps[0]), np.abs(steps[1])), np.abs(steps[2]))
             going = size_now >= _NEWTON_TOL
             if previous is not None:
                 going &= ~(size_now**3 < _NEWTON_LEFT * previous**2)
@@ -390,6 +390,7 @@ class DynamicModel:
             keep = np.flatnonzero(going)
             active = keep if active is None else active[keep]
             previous = size_now[keep]
+        b = np.stack(angles, -1)
         beta = b.reshape(shape + (3,))
         beta[(beta <= 0.0) | (beta >= math.pi / 2)] = np.nan
         return beta
