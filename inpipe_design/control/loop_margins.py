@@ -113,7 +113,8 @@ def _phase_crossovers(response, grid: np.ndarray, values: np.ndarray, real_at_en
 
 
 def loop_margins(response: Callable[[float], complex], w_min: float, w_max: float,
-                 points: int = 4000, *, real_at_end: bool = False) -> LoopMargins:
+                 points: int = 4000, *, real_at_end: bool = False,
+                 response_grid: Callable[[np.ndarray], np.ndarray] | None = None) -> LoopMargins:
     """Phase and gain margins of the loop whose frequency response is ``response(w)`` [rad/s].
 
     ``w_min .. w_max`` [rad/s] is the searched band (for a discrete loop: up to the Nyquist frequency, with
@@ -129,6 +130,9 @@ def loop_margins(response: Callable[[float], complex], w_min: float, w_max: floa
         Points of the logarithmic grid on which crossings are bracketed before Brent's method refines them.
     real_at_end : bool, optional
         Count ``w_max`` as a phase crossover (a sampled loop is real at the Nyquist frequency).
+    response_grid : callable, optional
+        ``response_grid(w) -> L`` on an array of frequencies at once (one batched solve instead of ``points``
+        scalar calls); the crossings are still refined with ``response``.
 
     Returns
     -------
@@ -136,7 +140,8 @@ def loop_margins(response: Callable[[float], complex], w_min: float, w_max: floa
         Phase margin, gain margins and their frequencies (Nyquist definition).
     """
     grid = np.geomspace(w_min, w_max, points)
-    values = np.array([response(w) for w in grid])
+    values = (np.asarray(response_grid(grid), complex) if response_grid is not None
+              else np.array([response(w) for w in grid]))
 
     phase_margin, w_gc = math.inf, math.nan
     magnitude_minus_one = np.abs(values) - 1.0

@@ -257,10 +257,15 @@ def input_loop_margins(A: np.ndarray, B: np.ndarray, K: np.ndarray) -> list[Loop
         def response(w, a_other=a_other, b_i=b_i, k_i=k_i):
             return complex(k_i @ np.linalg.solve(1j * w * np.eye(n) - a_other, b_i))
 
+        def response_grid(w, a_other=a_other, b_i=b_i, k_i=k_i):
+            w = np.asarray(w, float)
+            matrices = 1j * w[:, None, None] * np.eye(n) - a_other
+            return np.linalg.solve(matrices, np.broadcast_to(b_i, (w.size, n))[..., None])[..., 0] @ k_i
+
         poles = np.abs(np.linalg.eigvals(A - B @ K))
         w_low = max(1e-4, 1e-3 * float(np.min(poles[poles > 0])) if np.any(poles > 0) else 1e-4)
         w_high = 1e3 * max(1.0, float(np.max(poles)))
-        result.append(loop_margins(response, w_low, w_high))
+        result.append(loop_margins(response, w_low, w_high, response_grid=response_grid))
     return result
 
 
@@ -325,8 +330,14 @@ def sampled_input_loop_margins(A: np.ndarray, B: np.ndarray, K: np.ndarray, samp
             z = np.exp(1j * w * sample_time)
             return complex(k_i @ np.linalg.solve(z * np.eye(size) - f_other, g_i))
 
+        def response_grid(w, f_other=f_other, g_i=g_i, k_i=k_i):
+            z = np.exp(1j * np.asarray(w, float) * sample_time)
+            matrices = z[:, None, None] * np.eye(size) - f_other
+            return np.linalg.solve(matrices, np.broadcast_to(g_i, (z.size, size))[..., None])[..., 0] @ k_i
+
         if gains.nominal_stable:
-            frequency = loop_margins(response, min(w_low, 1e-3 * nyquist), nyquist, real_at_end=True)
+            frequency = loop_margins(response, min(w_low, 1e-3 * nyquist), nyquist, real_at_end=True,
+                                     response_grid=response_grid)
             phase_margin, w_gc = frequency.phase_margin_deg, frequency.gain_crossover_rad_per_s
         else:
             phase_margin, w_gc = 0.0, math.nan

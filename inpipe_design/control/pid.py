@@ -584,6 +584,17 @@ def discrete_loop_margins(design: PidDesign, computation_delay: int = 0) -> Loop
             controller += g.kd * (z - 1.0) / ((g.derivative_filter_time + g.sample_time) * z - g.derivative_filter_time)
         return controller * plant * z**-delay
 
+    def response_grid(w):  # ``response`` on an array of frequencies: one batched solve
+        z = np.exp(1j * np.asarray(w, float) * g.sample_time)
+        matrices = z[:, None, None] * np.eye(n) - Ad
+        solved = np.linalg.solve(matrices, np.broadcast_to(Bd[:, 0], (z.size, n))[..., None])[..., 0]
+        plant = solved @ Cd[0] + Dd[0, 0]
+        controller = g.kp + g.ki * g.sample_time / (z - 1.0)
+        if g.kd > 0.0:
+            controller = controller + g.kd * (z - 1.0) / ((g.derivative_filter_time + g.sample_time) * z
+                                                          - g.derivative_filter_time)
+        return controller * plant * z**-delay
+
     # Closed loop with the loop gain times k: plant and delay queue (F, G, output Cxi), controller (Ac, Bc, Cc, Dc)
     # fed by e = -y; v = k (Cc xc + Dc e).
     F, G = delay_augmented(Ad, Bd, delay)
@@ -599,7 +610,8 @@ def discrete_loop_margins(design: PidDesign, computation_delay: int = 0) -> Loop
     gains = stable_gain_range(eigenvalues, g.sample_time)
     nyquist = math.pi / g.sample_time
     if gains.nominal_stable:
-        frequency = loop_margins(response, 1e-3 * design.bandwidth, nyquist, real_at_end=True)
+        frequency = loop_margins(response, 1e-3 * design.bandwidth, nyquist, real_at_end=True,
+                                 response_grid=response_grid)
         phase_margin, w_gc = frequency.phase_margin_deg, frequency.gain_crossover_rad_per_s
     else:
         phase_margin, w_gc = 0.0, math.nan
