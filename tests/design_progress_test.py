@@ -52,7 +52,8 @@ class _Recorder:
 
 def test_the_simulate_step_reports_simulated_time_per_batch():
     done = steps_alone(PAPER)
-    config = load_config(PAPER)
+    # one process: a stage per batch (side by side, tests/sim_parallel_test.py, the batches share one stage)
+    config = load_config(PAPER, ["simulation.workers=1"])
     scenarios = [Scenario(name="a", phi0="-2 deg", psi0="1 deg", velocity="0.1 m/s", duration="0.3 s"),
                  Scenario(name="b", phi0="0 deg", psi0="0 deg", velocity="0.1 m/s", duration="0.2 s")]
     recorder = _Recorder()

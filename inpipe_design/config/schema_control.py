@@ -334,6 +334,15 @@ class Criteria(Section):
         float(f"{math.radians(15):.12g}"))  # as the unit parser gives it: a resolved config reloads exactly
 
 
+def _worker_count(value: Any) -> Any:
+    """``simulation.workers``: "auto" or a whole number of processes, 1-256 (a bool or "2" is not a count)."""
+    if value == "auto" and isinstance(value, str):
+        return value
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 256:
+        raise ValueError("must be 'auto' or a whole number of processes from 1 to 256")
+    return value
+
+
 class Simulation(Section):
     """Integrator settings of the closed-loop simulation (recorded in the output)."""
 
@@ -347,6 +356,10 @@ class Simulation(Section):
                     "(|lambda| h <= 2; tests/sim_fixed_step_test.py and docs/control.md give the error against "
                     "RK45)") = 5e-3
     rtol: Qty("dimensionless", gt=0, le=0.1, doc="relative tolerance of the integrator") = 1e-6
+    workers: Annotated[Literal["auto"] | int, BeforeValidator(_worker_count)] = Field(
+        default="auto", description="processes that integrate the simulate step's scenario batches side by side "
+        "(one batch per distinct duration, pipe radius, inclination and reference; the traces are the same as "
+        "one after another): 'auto' one per available core, 1 this process only")
     atol: Qty("dimensionless", gt=0, le=0.1, doc="absolute tolerance of the integrator (SI state units)") = 1e-8
     rate_atol: Qty("dimensionless", gt=0, le=0.1,
                    doc="absolute tolerance of the rates (xdot, phidot, psidot; SI) with an implicit method (Radau, "

@@ -108,6 +108,10 @@ def step_spec(name: str) -> StepSpec:
     raise KeyError(f"unknown step {name!r}; steps: {', '.join(s.name for s in all_steps())}")
 
 
+#: Config keys that change how a step computes, never its numbers (tests/sim_parallel_test.py).
+RESULT_NEUTRAL_KEYS = (("simulation", "workers"),)
+
+
 def _config_value(data: dict, path: str):
     node = data
     for part in path.split("."):
@@ -124,6 +128,9 @@ def step_cache_key(config: DesignConfig, name: str, _memo: dict | None = None) -
         return memo[name]
     spec = step_spec(name)
     data = config_to_si_dict(config)
+    for section, key in RESULT_NEUTRAL_KEYS:  # how a result is computed, not what it is: no new cache entry
+        if isinstance(data.get(section), dict):
+            data[section].pop(key, None)
     own = {path: _config_value(data, path) for path in spec.config_keys}
     upstream = {need: step_cache_key(config, need, memo) for need in spec.needs}
     text = json.dumps({"step": name, "config": own, "upstream": upstream}, sort_keys=True)

@@ -43,6 +43,7 @@ from inpipe_design.sim.closed_loop import (
 )
 from inpipe_design.sim.mechanics import mechanics_from_parameters
 from inpipe_design.sim.metrics import RunMetrics, run_metrics
+from inpipe_design.sim.parallel import fork_allowed, integrate_batches, resolve_workers
 from inpipe_design.sim.plant import DragLaw, MotorElectrics
 from inpipe_design.verify.simulate import scenario_margins
 
@@ -391,6 +392,34 @@ def scenario_groups(config: DesignConfig, setup: SimSetup, scenarios: list[Scena
     return groups
 
 
+def _integrate_groups(groups: list[ScenarioGroup], engine, open_loop: bool, workers: int) -> list:
+    """Each group's ``BatchTrace`` (or the ``ValueError`` of its run), with the progress display: one stage per
+    group one after another, one stage for all of them side by side."""
+    tasks = [(g.setup, g.batch) for g in groups]
+    if workers <= 1 or len(groups) <= 1 or not fork_allowed():
+        traces = []
+        for group in groups:
+            try:
+                with sim_progress.stage(group.label, float(group.batch.duration)):
+                    traces.append(engine(group.setup, group.batch, open_loop=open_loop))
+            except ValueError as exc:
+                traces.append(exc)
+                break
+        return traces + [None] * (len(groups) - len(traces))
+    durations = [float(g.batch.duration) for g in groups]
+    runs = sum(len(g.indices) for g in groups)
+    done = [0.0]
+
+    def finished(index: int) -> None:
+        done[0] += durations[index]
+        sim_progress.advance(done[0])
+
+    label = f"{runs} scenarios in {len(groups)} batches on {workers} processes"
+    with sim_progress.stage(label, sum(durations)):
+        return integrate_batches(tasks, engine, open_loop=open_loop, workers=workers, costs=durations,
+                                 on_done=finished)
+
+
 def simulate_scenarios(config: DesignConfig, setup: SimSetup, scenarios: list[Scenario], *,
                        open_loop: bool = False, dynamics: DynamicsResult | None = None,
                        drag: DragResult | None = None, engine=None) -> tuple[list[ScenarioResult], dict]:
@@ -406,14 +435,15 @@ def simulate_scenarios(config: DesignConfig, setup: SimSetup, scenarios: list[Sc
     driver = motor_driver(config)
     results: list[ScenarioResult | None] = [None] * len(scenarios)
     integrator: dict = {}
-    for group in scenario_groups(config, setup, scenarios, dynamics=dynamics, drag=drag):
-        indices, group_setup, batch, label, where = (group.indices, group.setup, group.batch, group.label,
-                                                     group.where)
-        try:
-            with sim_progress.stage(label, float(batch.duration)):
-                trace = engine(group_setup, batch, open_loop=open_loop)
-        except ValueError as exc:  # a disturbance the run cannot carry (e.g. a bandwidth above Nyquist)
-            raise ConfigError(f"{where}.disturbance: {exc}") from None
+    groups = scenario_groups(config, setup, scenarios, dynamics=dynamics, drag=drag)
+    # The groups are independent batches: side by side in forked processes where that is safe (sim.parallel;
+    # the same traces as one after another). A MuJoCo engine keeps its own process.
+    workers = (resolve_workers(config.simulation.workers, len(groups)) if engine is simulate_batch else 1)
+    traces = _integrate_groups(groups, engine, open_loop, workers)
+    for group, trace in zip(groups, traces, strict=True):
+        indices, group_setup, batch, where = group.indices, group.setup, group.batch, group.where
+        if isinstance(trace, ValueError):  # a disturbance the run cannot carry (e.g. a bandwidth above Nyquist)
+            raise ConfigError(f"{where}.disturbance: {trace}") from None
         integrator = trace.integrator
         v_ref = reference_velocity(trace, batch, group_setup.ramp_acceleration)
         tilt_ref = reference_tilt(trace, group_setup)
