@@ -168,3 +168,34 @@ def test_the_worker_count_does_not_change_the_step_cache_key():
             for workers in ("auto", 1, 2)}
     assert len(set(keys.values())) == 1
     assert step_cache_key(load_config(PAPER, ["simulation.fixed_step=4 ms"]), "simulate") != keys[1]
+
+
+class _ThreadedDisplay(_Recorder):
+    """A display with a refresh thread, like rich's Progress: started at ``begin``."""
+
+    def __init__(self):
+        super().__init__()
+        self.stop = threading.Event()
+        self.thread = None
+
+    def begin(self, label, total):
+        super().begin(label, total)
+        self.thread = threading.Thread(target=self.stop.wait, daemon=True)
+        self.thread.start()
+
+    def end(self):
+        super().end()
+        self.stop.set()
+        self.thread.join()
+
+
+@needs_fork
+def test_a_display_thread_started_by_the_stage_does_not_stop_the_fork(done, monkeypatch):
+    calls = []
+    original = parallel.fork_allowed
+    monkeypatch.setattr(parallel, "fork_allowed", lambda: calls.append(original()) or calls[-1])
+    display = _ThreadedDisplay()
+    with sim_progress.reporting(display):
+        _simulate(done, 2)
+    assert calls and all(calls)  # checked before the display's thread started
+    assert len([e for e in display.events if e[0] == "begin"]) == 1

@@ -415,9 +415,9 @@ def _integrate_groups(groups: list[ScenarioGroup], engine, open_loop: bool, work
         sim_progress.advance(done[0])
 
     label = f"{runs} scenarios in {len(groups)} batches on {workers} processes"
-    with sim_progress.stage(label, sum(durations)):
-        return integrate_batches(tasks, engine, open_loop=open_loop, workers=workers, costs=durations,
-                                 on_done=finished)
+    # The display starts once the workers are forked (its refresh thread must not exist at the fork).
+    return integrate_batches(tasks, engine, open_loop=open_loop, workers=workers, costs=durations,
+                             on_done=finished, while_running=lambda: sim_progress.stage(label, sum(durations)))
 
 
 def simulate_scenarios(config: DesignConfig, setup: SimSetup, scenarios: list[Scenario], *,

@@ -20,6 +20,7 @@ import os
 import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import AbstractContextManager, nullcontext
 
 from inpipe_design.sim import progress as sim_progress
 
@@ -62,7 +63,9 @@ def _integrate(index: int):
 
 def integrate_batches(tasks: Sequence[tuple[object, object]], engine: Callable, *, open_loop: bool = False,
                       workers: int = 1, costs: Sequence[float] | None = None,
-                      on_done: Callable[[int], None] | None = None) -> list[object | BaseException]:
+                      on_done: Callable[[int], None] | None = None,
+                      while_running: Callable[[], AbstractContextManager] | None = None,
+                      ) -> list[object | BaseException]:
     """``engine(setup, batch, open_loop=...)`` for each (setup, batch) of ``tasks``, in order.
 
     Parameters
@@ -80,6 +83,9 @@ def integrate_batches(tasks: Sequence[tuple[object, object]], engine: Callable, 
         last one to finish is a cheap one.
     on_done : callable, optional
         Called with a batch's index as each batch finishes.
+    while_running : callable, optional
+        A context manager factory entered once the workers are forked, around the wait for the results (a
+        progress display may start its refresh thread there: forking after a thread started is unsafe).
 
     Returns
     -------
@@ -89,30 +95,34 @@ def integrate_batches(tasks: Sequence[tuple[object, object]], engine: Callable, 
     """
     global _TASKS, _ENGINE, _OPEN_LOOP
     results: list[object | BaseException] = [None] * len(tasks)
+    running = while_running if while_running is not None else nullcontext
     if workers <= 1 or len(tasks) <= 1 or not fork_allowed():
-        for index, (setup, batch) in enumerate(tasks):
-            try:
-                results[index] = engine(setup, batch, open_loop=open_loop)
-            except ValueError as exc:
-                results[index] = exc
-                return results  # the caller stops at this batch: the later ones are not needed
-            if on_done is not None:
-                on_done(index)
+        with running():
+            for index, (setup, batch) in enumerate(tasks):
+                try:
+                    results[index] = engine(setup, batch, open_loop=open_loop)
+                except ValueError as exc:
+                    results[index] = exc
+                    return results  # the caller stops at this batch: the later ones are not needed
+                if on_done is not None:
+                    on_done(index)
         return results
     order = sorted(range(len(tasks)), key=lambda i: -(costs[i] if costs is not None else 0.0))
     _TASKS, _ENGINE, _OPEN_LOOP = list(tasks), engine, open_loop
     try:
         context = multiprocessing.get_context("fork")
         with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=context) as pool:
+            # With fork, the pool forks all its workers at the first submit, before its own manager thread.
             futures = {pool.submit(_integrate, i): i for i in order}
-            for future in as_completed(futures):
-                index = futures[future]
-                try:
-                    results[index] = future.result()
-                except ValueError as exc:
-                    results[index] = exc
-                if on_done is not None:
-                    on_done(index)
+            with running():
+                for future in as_completed(futures):
+                    index = futures[future]
+                    try:
+                        results[index] = future.result()
+                    except ValueError as exc:
+                        results[index] = exc
+                    if on_done is not None:
+                        on_done(index)
     finally:
         _TASKS, _ENGINE, _OPEN_LOOP = [], None, False
     return results
