@@ -15,6 +15,7 @@ r_O + l sin beta_i, ...): about half the operations of ``dynamics_batch`` (docs/
 from __future__ import annotations
 
 import sympy as sp
+from sympy.printing.c import C99CodePrinter
 from sympy.printing.numpy import NumPyPrinter
 from sympy.printing.precedence import PRECEDENCE
 from sympy.printing.pycode import PythonCodePrinter
@@ -39,21 +40,20 @@ GENERATED_FUNCTIONS = ("wall", "dynamics", "linear", "motion", "motion_slip")
 _PARAMS = ", ".join(s.name for s in PARAMETERS.values())
 
 
-class _ArrayPrinter(NumPyPrinter):
-    """NumPy printer that spends as few array operations as it can on an expression whose ``scalars`` (the
-    parameters and what depends on them only) are plain numbers, for the pruned batch functions.
+class _Regrouping:
+    """Printing of an expression whose ``scalars`` (the parameters and what depends on them only) are plain
+    numbers with as few array operations as it can, for the pruned batch functions (numpy and C alike).
 
     Python evaluates ``a*b*c`` and ``a + b + c`` from the left, one array operation per operator once an array
     is in: a product prints its numeric and scalar factors first as one parenthesized factor (one array
     operation instead of one per factor), a sum its scalar terms first as one term, negative terms as
     subtractions (``a - b*c``, not ``-b*c + a`` whose unary minus is an array operation), a reciprocal as a
     division and a numeric constant (sqrt(3)) as its float, not a ``numpy.sqrt`` call per evaluation. The value
-    is the same expression's, only the rounding of the regrouped operations differs.
+    is the same expression's, only the rounding of the regrouped operations differs. The C kernels print the
+    same grouping, so that they round as the numpy code does but for the library functions.
     """
 
-    def __init__(self, scalars):
-        super().__init__({"fully_qualified_modules": True})
-        self.scalars = set(scalars)
+    scalars: set
 
     def _scalar(self, expr) -> bool:
         return expr.free_symbols <= self.scalars
@@ -102,6 +102,34 @@ class _ArrayPrinter(NumPyPrinter):
         for t in negative:
             text += f" - {self.parenthesize(t, PRECEDENCE['Add'])}"
         return text
+
+
+class _ArrayPrinter(_Regrouping, NumPyPrinter):
+    """NumPy printer of the pruned batch functions (:class:`_Regrouping`)."""
+
+    def __init__(self, scalars):
+        super().__init__({"fully_qualified_modules": True})
+        self.scalars = set(scalars)
+
+
+class _CPrinter(_Regrouping, C99CodePrinter):
+    """C99 printer of the compiled kernels (:class:`_Regrouping`): the same grouping as :class:`_ArrayPrinter`;
+    a square as a product and a square root (or its reciprocal) as ``sqrt``, as numpy evaluates them."""
+
+    def __init__(self, scalars):
+        super().__init__()
+        self.scalars = set(scalars)
+
+    def _print_Pow(self, expr, rational=False):
+        if not (expr.is_number and not expr.is_Rational) and expr.exp != -1:
+            base = self.parenthesize(expr.base, PRECEDENCE["Mul"] + 1)
+            if expr.exp == 2:
+                return f"({base}*{base})"
+            if expr.exp == sp.Rational(1, 2):
+                return f"sqrt({self._print(expr.base)})"
+            if expr.exp == sp.Rational(-1, 2):
+                return f"(1.0/sqrt({self._print(expr.base)}))"
+        return super()._print_Pow(expr, rational=rational)
 
 
 def _printers():
@@ -156,12 +184,14 @@ def _needed(stages, outputs):
     return kept[::-1]
 
 
-def _pruned_function(name, args, trig, stages, outputs):
-    """Batch function ``name_batch`` of only the stage assignments ``outputs`` need, cse over all of them.
+def _pruned(trig, stages, outputs):
+    """The pruned kernel's lines: ``(trig, lines, returned, scalars)``.
 
-    One ``sympy.cse`` over the kept assignments and the outputs; a common subexpression may use a stage
-    symbol, so each line is written after the lines it reads (the assignments keep their order, a
-    subexpression comes just before its first use).
+    ``trig`` the (symbol, ``"cos"`` or ``"sin"``, angle) it reads, ``lines`` the (symbol, expression) in the
+    order written, ``returned`` the outputs in the common subexpressions, ``scalars`` the parameters and the
+    subexpressions of parameters only. One ``sympy.cse`` over the stage assignments the outputs need and the
+    outputs; a common subexpression may use a stage symbol, so each line is written after the lines it reads
+    (the assignments keep their order, a subexpression comes just before its first use).
     """
     kept = _needed(stages, outputs)
     symbols = [s for s, _ in kept]
@@ -174,11 +204,10 @@ def _pruned_function(name, args, trig, stages, outputs):
     for symbol, expr in replacements:  # cse's order: a replacement uses earlier ones only
         if expr.free_symbols <= scalars:
             scalars.add(symbol)
-    printer = _ArrayPrinter(scalars)
-    lines = [f"def {name}_batch({args}, params):", f"    {_PARAMS}, = params"]
-    used = set().union(*(sp.sympify(e).free_symbols for e in [*definitions.values(), *reduced[len(symbols):]]))
-    for angle, (c, s) in trig:
-        lines += [f"    {t.name} = numpy.{f}({angle.name})" for t, f in ((c, "cos"), (s, "sin")) if t in used]
+    returned = [sp.sympify(e) for e in reduced[len(symbols):]]
+    used = set().union(*(sp.sympify(e).free_symbols for e in [*definitions.values(), *returned]))
+    trig_used = [(t, f, angle) for angle, (c, s) in trig for t, f in ((c, "cos"), (s, "sin")) if t in used]
+    lines = []
     written = set()
 
     def write(symbol):
@@ -188,16 +217,55 @@ def _pruned_function(name, args, trig, stages, outputs):
         expr = definitions[symbol]
         for dep in sorted(expr.free_symbols, key=lambda s: s.name):
             write(dep)
-        lines.append(f"    {symbol.name} = {printer.doprint(expr)}")
+        lines.append((symbol, expr))
 
     for symbol in symbols:
         write(symbol)
-    for expr in reduced[len(symbols):]:
-        for dep in sorted(sp.sympify(expr).free_symbols, key=lambda s: s.name):
+    for expr in returned:
+        for dep in sorted(expr.free_symbols, key=lambda s: s.name):
             write(dep)
-    returned = ", ".join(printer.doprint(e) for e in reduced[len(symbols):])
-    lines.append(f"    return ({returned},)")
+    return trig_used, lines, returned, scalars
+
+
+def _pruned_function(name, args, trig, stages, outputs):
+    """Batch function ``name_batch`` of only the stage assignments ``outputs`` need, cse over all of them
+    (:func:`_pruned`)."""
+    trig_used, body, returned, scalars = _pruned(trig, stages, outputs)
+    printer = _ArrayPrinter(scalars)
+    lines = [f"def {name}_batch({args}, params):", f"    {_PARAMS}, = params"]
+    lines += [f"    {t.name} = numpy.{f}({angle.name})" for t, f, angle in trig_used]
+    lines += [f"    {symbol.name} = {printer.doprint(expr)}" for symbol, expr in body]
+    lines.append(f"    return ({', '.join(printer.doprint(e) for e in returned)},)")
     return lines
+
+
+def _c_kernel(name, args, trig, stages, outputs):
+    """C99 source of kernel ``name`` (:func:`_pruned`: the numpy batch function's lines and grouping), two
+    functions: ``name`` with the parameters as ``params[j]`` (the subexpressions of parameters only computed once,
+    before the loop) and ``name_p`` with one set per element, ``params[j * n + i]``. Both read the inputs ``args``
+    as arrays of length ``n`` and write output k of element i to ``out[k * n + i]``."""
+    trig_used, body, returned, scalars = _pruned(trig, stages, outputs)
+    printer = _CPrinter(scalars)
+    signature = ", ".join(["long n", *(f"const double *restrict {a.name}_" for a in args),
+                           "const double *restrict params", "double *restrict out"])
+    params = list(PARAMETERS.values())
+
+    def element(indent, hoisted):
+        lines = [f"{indent}const double {a.name} = {a.name}_[i];" for a in args]
+        lines += [f"{indent}const double {t.name} = {f}({angle.name});" for t, f, angle in trig_used]
+        lines += [f"{indent}const double {symbol.name} = {printer.doprint(expr)};" for symbol, expr in body
+                  if not (hoisted and symbol in scalars)]
+        lines += [f"{indent}out[{k}L * n + i] = {printer.doprint(e)};" for k, e in enumerate(returned)]
+        return lines
+
+    text = [f"void {name}({signature})", "{"]
+    text += [f"    const double {p.name} = params[{j}];" for j, p in enumerate(params)]
+    text += [f"    const double {symbol.name} = {printer.doprint(expr)};" for symbol, expr in body if symbol in scalars]
+    text += ["    for (long i = 0; i < n; ++i) {", *element("        ", True), "    }", "}", ""]
+    text += [f"void {name}_p({signature})", "{", "    for (long i = 0; i < n; ++i) {"]
+    text += [f"        const double {p.name} = params[{j}L * n + i];" for j, p in enumerate(params)]
+    text += [*element("        ", False), "    }", "}", ""]
+    return text, len(returned)
 
 
 def symbolic_texts(d: Derivation) -> tuple[dict, dict]:
@@ -314,4 +382,19 @@ def generate_source(d: Derivation, key: str) -> str:
             out.append("")
             out += _pruned_function("motion_slip", motion_args, wall_trig, stages, motion_outputs + slip_outputs)
             out.append("")
+    # The compiled kernels (inpipe_design.dynamics.compiled): the same lines as wall_batch, motion_batch and
+    # motion_slip_batch in C; compiled on first use, not here (no compiler needed to derive the model).
+    c_text = [f"/* Generated by inpipe_design.dynamics.codegen; cache key {key}. Do not edit. */", "#include <math.h>",
+              ""]
+    kernels = {}
+    wall_args = (COORDINATES[1], COORDINATES[2], *ARM_ANGLES)
+    motion_symbols = (*COORDINATES, *RATES, *ARM_ANGLES, AXIAL_FORCE)
+    for name, args, kernel_stages, outputs in (
+            ("wall", wall_args, [], wall_outputs),
+            ("motion", motion_symbols, stages, motion_outputs),
+            ("motion_slip", motion_symbols, stages, motion_outputs + slip_outputs)):
+        lines, count = _c_kernel(name, args, wall_trig, kernel_stages, outputs)
+        c_text += lines
+        kernels[name] = (len(args), count)
+    out += [f"C_SOURCE = {chr(10).join(c_text)!r}", f"C_KERNELS = {kernels!r}", f"N_PARAMS = {len(PARAMETERS)}", ""]
     return "\n".join(out) + "\n"
