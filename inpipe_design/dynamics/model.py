@@ -17,6 +17,7 @@ import numpy as np
 
 from inpipe_design.calc.geometry import arm_angle, spring_length, wall_normal_force
 from inpipe_design.dynamics import cache as model_cache
+from inpipe_design.dynamics import compiled
 from inpipe_design.dynamics.friction import friction_damping_matrix, lateral_friction_force
 from inpipe_design.dynamics.parameters import PARAMETER_SYMBOLS, ModelParameters
 from inpipe_design.errors import InfeasibleDesignError
@@ -236,7 +237,9 @@ def solve_symmetric3(m00, m01, m02, m11, m12, m22, f0, f1, f2):
 class DynamicModel:
     """Fast numeric functions of the generated model (scalar ``math`` code and batch ``numpy`` code).
 
-    Build it with :func:`load_model`.
+    Build it with :func:`load_model`. The closed loop's batch functions (:meth:`wall_batch`, :meth:`motion_batch`,
+    the arm angles' Newton) run the compiled C kernels (``inpipe_design.dynamics.compiled``) when a C compiler is
+    there and ``INPIPE_COMPILED`` is not ``0``, else the generated numpy code.
 
     Parameters
     ----------
@@ -244,17 +247,44 @@ class DynamicModel:
         The generated module (:func:`~inpipe_design.dynamics.codegen.generate_source`).
     source : str, optional
         Where the module came from: ``"cache"`` or ``"derived"``.
+    root : pathlib.Path or None, optional
+        The dynamics cache folder, where the compiled kernels go; default the one of ``$INPIPE_CACHE_DIR``.
     """
 
-    def __init__(self, module, source: str = "cache"):
+    def __init__(self, module, source: str = "cache", root: Path | None = None):
         self._m = module
         self.source = source
         self.key = module.KEY
+        self._root = root
+        self._compiled: compiled.CompiledKernels | None | bool = None  # None: not tried yet; False: unavailable
         self._wall = module.wall_scalar
         self._dyn = module.dynamics_scalar
         #: The derivation as text and LaTeX (Lagrangian, M, F, A2, B2 ...), keyed by name.
         self.symbolic_text: dict = dict(module.SYMBOLIC_TEXT)
         self.symbolic_latex: dict = dict(module.SYMBOLIC_LATEX)
+
+    def compiled_kernels(self) -> compiled.CompiledKernels | None:
+        """The compiled kernels, compiled or loaded on the first call; None when ``INPIPE_COMPILED=0`` or they are
+        not available (no compiler, a failing compile, a read-only cache: the numpy code is used).
+
+        Returns
+        -------
+        CompiledKernels or None
+            The kernels the batch functions call, or None for the numpy code.
+        """
+        if not compiled.enabled():
+            return None
+        if self._compiled is None:
+            folder = model_cache.entry_path(self.key, self._root).parent
+            self._compiled = compiled.load(self._m, folder) or False
+        return self._compiled or None
+
+    def _wall_function(self):
+        """``wall_batch``'s function: the compiled kernel when available, else the generated numpy code."""
+        kernels = self.compiled_kernels()
+        if kernels is None:
+            return self._m.wall_batch
+        return lambda phi, psi, b1, b2, b3, p: kernels("wall", (phi, psi, b1, b2, b3), p)
 
     # -- arm angles -----------------------------------------------------------------------------------
     @staticmethod
@@ -357,7 +387,7 @@ class DynamicModel:
             upright = np.broadcast_to(np.asarray(upright_arm_angle(p), float).reshape(-1, 1), (size, 3))
             b[cold] = upright[cold]
         phi_flat, psi_flat = phi.ravel(), psi.ravel()
-        wall = self._m.wall_batch
+        wall = self._wall_function()
         # Only the elements not yet converged are iterated: one slow element (a run at the edge of the domain)
         # must not cost the whole batch its iterations. A NaN step (no contact) counts as done, as before. An
         # element is done when its step is below _NEWTON_TOL or, from the second step on, when the error the
@@ -412,7 +442,7 @@ class DynamicModel:
         tuple
             (g_1, g_2, g_3) [m^2] and (dg_1/dbeta_1, dg_2/dbeta_2, dg_3/dbeta_3) [m^2/rad].
         """
-        return self._m.wall_batch(phi, psi, beta1, beta2, beta3, _values(params))
+        return self._wall_function()(phi, psi, beta1, beta2, beta3, _values(params))
 
     def dynamics_batch(self, q, qd, beta, tau, axial_force, params) -> tuple:
         """Raw terms of M(q) qddot = F at a batch of states (docs/model.md, section 8), one generated-code call.
@@ -476,12 +506,16 @@ class DynamicModel:
         tuple
             24 entries [SI], 33 with ``slip``: M's upper triangle (6) [kg, kg*m, kg*m^2], F at tau = 0 (3)
             [N, N*m], J (9, row-major: wheel i, coordinate k) [rad/m, -], dbeta_i/dphi and dbeta_i/dpsi
-            (6, wheel by wheel) [-] and J_c (9, row-major) [-, m/rad]; entries may be scalars where they do not
-            depend on the state.
+            (6, wheel by wheel) [-] and J_c (9, row-major) [-, m/rad]; with the numpy code, entries may be scalars
+            where they do not depend on the state (the compiled kernels return arrays for all).
         """
+        inputs = (q[..., 0], q[..., 1], q[..., 2], qd[..., 0], qd[..., 1], qd[..., 2], beta[..., 0], beta[..., 1],
+                  beta[..., 2], axial_force)
+        kernels = self.compiled_kernels()
+        if kernels is not None:
+            return kernels("motion_slip" if slip else "motion", inputs, _values(params))
         function = self._m.motion_slip_batch if slip else self._m.motion_batch
-        return function(q[..., 0], q[..., 1], q[..., 2], qd[..., 0], qd[..., 1], qd[..., 2], beta[..., 0],
-                        beta[..., 1], beta[..., 2], axial_force, _values(params))
+        return function(*inputs, _values(params))
 
     @staticmethod
     def normal_forces(beta, traction, params) -> np.ndarray:
@@ -911,7 +945,7 @@ def load_model(*, root: Path | None = None, rebuild: bool = False) -> DynamicMod
 
                 module = types.ModuleType(f"inpipe_dynamics_generated_{key}")
                 exec(compile(text, f"<inpipe dynamics {key}>", "exec"), module.__dict__)  # noqa: S102
-        model = DynamicModel(module, source)
+        model = DynamicModel(module, source, root)
         _LOADED[memo_key] = model
         return model
 

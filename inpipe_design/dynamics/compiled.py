@@ -1,0 +1,214 @@
+"""Compiled C kernels of the closed loop's generated batch functions (docs/model.md, "Compiled kernels").
+
+The generated module carries ``C_SOURCE`` (``codegen``: ``wall_batch``, ``motion_batch`` and ``motion_slip_batch``
+as C99, the same lines and common subexpressions, one loop over the elements). On first use it is compiled with
+the system C compiler (``cc``, else ``gcc``; ``-O2``, no fast-math: IEEE semantics) into the dynamics cache folder,
+next to the generated ``.py``, as ``model_<key>_<hash of the C source>.so`` (written to a temporary name, then
+``os.replace``: a concurrent process never loads half a file), loaded with ``ctypes`` and reused from there by
+later processes. Without a compiler, with a failing compile or a read-only cache folder, :func:`load` returns
+None and the model keeps the numpy code (one debug log line). ``INPIPE_COMPILED=0`` forces the numpy code.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import hashlib
+import logging
+import os
+import shutil
+import subprocess
+import tempfile
+import threading
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["ENV_VARIABLE", "CompiledKernels", "enabled", "find_compiler", "library_path", "load"]
+
+_log = logging.getLogger(__name__)
+#: ``INPIPE_COMPILED=0`` (or ``false``, ``no``, ``off``) makes the model use its numpy code.
+ENV_VARIABLE = "INPIPE_COMPILED"
+_FLAGS = ("-O2", "-shared", "-fPIC", "-std=c99")
+_LOCK = threading.Lock()
+#: Libraries loaded in this process, by path (a second model object of the same key does not load again).
+_LOADED: dict[str, CompiledKernels] = {}
+
+
+def enabled() -> bool:
+    """Whether the compiled kernels may be used (``INPIPE_COMPILED`` unset or not ``0``/``false``/``no``/``off``).
+
+    Returns
+    -------
+    bool
+        False when the environment asks for the numpy code.
+    """
+    return os.environ.get(ENV_VARIABLE, "1").strip().lower() not in ("0", "false", "no", "off")
+
+
+def find_compiler() -> str | None:
+    """The C compiler on ``PATH``: ``cc``, else ``gcc``; None when there is neither.
+
+    Returns
+    -------
+    str or None
+        The compiler's path.
+    """
+    for name in ("cc", "gcc"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+def library_path(key: str, source: str, folder: Path) -> Path:
+    """Path of the compiled library of ``source`` for model ``key`` in ``folder``.
+
+    Parameters
+    ----------
+    key : str
+        The model's cache key.
+    source : str
+        The C source (its sha256 is in the name: another source is another file).
+    folder : pathlib.Path
+        The dynamics cache folder.
+
+    Returns
+    -------
+    pathlib.Path
+        ``folder / model_<key>_<16 hex digits>.so`` (it may not exist).
+    """
+    digest = hashlib.sha256(source.encode()).hexdigest()[:16]
+    return Path(folder) / f"model_{key}_{digest}.so"
+
+
+def _compile(source: str, path: Path) -> str | None:
+    """Compile ``source`` into ``path`` atomically; None on success, else why not."""
+    compiler = find_compiler()
+    if compiler is None:
+        return "no C compiler (cc, gcc) on PATH"
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        work = tempfile.mkdtemp(prefix=".tmp-cc-", dir=path.parent)
+    except OSError as exc:
+        return f"cache folder not writable ({type(exc).__name__})"
+    try:
+        c_file = os.path.join(work, "kernels.c")
+        so_file = os.path.join(work, "kernels.so")
+        with open(c_file, "w", encoding="utf-8") as handle:
+            handle.write(source)
+        done = subprocess.run([compiler, *_FLAGS, "-o", so_file, c_file, "-lm"], capture_output=True, text=True,
+                              timeout=600, check=False)
+        if done.returncode != 0 or not os.path.isfile(so_file):
+            return f"{os.path.basename(compiler)} failed ({done.returncode}): {done.stderr.strip()[:200]}"
+        os.replace(so_file, path)
+        return None
+    except (OSError, subprocess.SubprocessError) as exc:
+        return f"compile failed ({type(exc).__name__}: {exc})"
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+class CompiledKernels:
+    """The kernels of one compiled library, called like the generated numpy functions.
+
+    Parameters
+    ----------
+    library : ctypes.CDLL
+        The loaded library.
+    kernels : dict
+        Kernel name -> (number of array inputs, number of outputs) (the generated ``C_KERNELS``).
+    n_params : int
+        Number of model parameters.
+    path : pathlib.Path
+        Where the library is (for messages and tests).
+    """
+
+    def __init__(self, library, kernels: dict, n_params: int, path: Path):
+        self.path = Path(path)
+        self.kernels = dict(kernels)
+        self.n_params = n_params
+        self._library = library
+        self._functions = {}
+        for name, (inputs, _) in self.kernels.items():
+            for variant in (name, f"{name}_p"):
+                function = getattr(library, variant)
+                function.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * (inputs + 2)
+                function.restype = None
+                self._functions[variant] = function
+
+    def __call__(self, name: str, inputs, params) -> tuple:
+        """Evaluate kernel ``name`` as the generated ``name_batch`` would: ``inputs`` (floats or arrays of one
+        broadcast shape), ``params`` the generated-code parameter values (floats, or arrays per element: a batch of
+        designs). Returns a tuple of arrays of the broadcast shape (every entry an array, also the constant ones).
+        """
+        count_in, count_out = self.kernels[name]
+        if len(inputs) != count_in:
+            raise TypeError(f"{name} takes {count_in} inputs, got {len(inputs)}")
+        inputs = [np.asarray(v, dtype=float) for v in inputs]
+        per_element = any(np.ndim(v) for v in params)
+        shapes = [v.shape for v in inputs]
+        if per_element:
+            shapes += [np.shape(v) for v in params]
+        shape = np.broadcast_shapes(*shapes)
+        n = int(np.prod(shape, dtype=np.int64))
+        arrays = [np.ascontiguousarray(v if v.shape == shape else np.broadcast_to(v, shape)).reshape(n)
+                  for v in inputs]
+        if per_element:
+            values = np.empty((self.n_params, n))
+            for j, v in enumerate(params):
+                values[j] = np.broadcast_to(np.asarray(v, dtype=float), shape).reshape(n)
+            function = self._functions[f"{name}_p"]
+        else:
+            values = np.array([float(v) for v in params])
+            function = self._functions[name]
+        if values.shape[0] != self.n_params:
+            raise TypeError(f"{name} takes {self.n_params} parameters, got {values.shape[0]}")
+        out = np.empty((count_out, n))
+        function(n, *(a.ctypes.data for a in arrays), values.ctypes.data, out.ctypes.data)
+        return tuple(out.reshape((count_out, *shape)))
+
+
+def load(module, folder: Path) -> CompiledKernels | None:
+    """The compiled kernels of the generated ``module``, compiled into ``folder`` on first use; None when they are
+    not available (no ``C_SOURCE`` in the module, no compiler, a failing compile, a folder not writable).
+
+    Parameters
+    ----------
+    module : types.ModuleType
+        The generated module (``codegen``), with ``KEY``, ``C_SOURCE``, ``C_KERNELS`` and ``N_PARAMS``.
+    folder : pathlib.Path
+        The dynamics cache folder (where the generated ``.py`` is).
+
+    Returns
+    -------
+    CompiledKernels or None
+        The loaded kernels, or None (the reason in one debug log line).
+    """
+    source = getattr(module, "C_SOURCE", None)
+    kernels = getattr(module, "C_KERNELS", None)
+    if not isinstance(source, str) or not isinstance(kernels, dict):
+        _log.debug("compiled kernels unavailable: the generated module has no C source")
+        return None
+    path = library_path(module.KEY, source, folder)
+    with _LOCK:
+        if str(path) in _LOADED:
+            return _LOADED[str(path)]
+        reason = None
+        for attempt in range(2):  # a library that does not load (e.g. another machine's) is compiled once again
+            if attempt or not path.is_file():
+                reason = _compile(source, path)
+                if reason is not None:
+                    break
+            try:
+                kernels_obj = CompiledKernels(ctypes.CDLL(str(path)), kernels, int(module.N_PARAMS), path)
+            except (OSError, AttributeError) as exc:
+                reason = f"library does not load ({type(exc).__name__})"
+                if attempt == 0:
+                    with contextlib.suppress(OSError):
+                        path.unlink()
+                continue
+            _LOADED[str(path)] = kernels_obj
+            return kernels_obj
+        _log.debug("compiled kernels unavailable, numpy code used: %s", reason)
+        return None
