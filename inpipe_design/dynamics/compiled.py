@@ -129,6 +129,7 @@ class CompiledKernels:
         self.kernels = dict(kernels)
         self.n_params = n_params
         self._library = library
+        self._params: tuple | None = None  # (the last tuple of float parameters, its float64 array)
         self._functions = {}
         for name, (inputs, _) in self.kernels.items():
             for variant in (name, f"{name}_p"):
@@ -145,13 +146,28 @@ class CompiledKernels:
         count_in, count_out = self.kernels[name]
         if len(inputs) != count_in:
             raise TypeError(f"{name} takes {count_in} inputs, got {len(inputs)}")
-        inputs = [np.asarray(v, dtype=float) for v in inputs]
-        per_element = any(np.ndim(v) for v in params)
-        shapes = [v.shape for v in inputs]
-        if per_element:
-            shapes += [np.shape(v) for v in params]
-        shape = np.broadcast_shapes(*shapes)
-        n = int(np.prod(shape, dtype=np.int64))
+        # The closed loop calls this ~10^4 times per second with small batches: the common case (float64 arrays of
+        # one shape, the same tuple of float parameters as the last call) skips the broadcasting and conversions.
+        inputs = [v if type(v) is np.ndarray and v.dtype == np.float64 else np.asarray(v, dtype=float)
+                  for v in inputs]
+        cached = self._params
+        if cached is not None and cached[0] is params:
+            per_element, values = False, cached[1]
+        elif all(type(v) is float for v in params):
+            per_element, values = False, np.array(params, dtype=float)
+            self._params = (params, values)  # a tuple of floats cannot change: reused while it is the same object
+        else:
+            per_element = any(np.ndim(v) for v in params)
+            values = None if per_element else np.array([float(v) for v in params])
+        shape = inputs[0].shape
+        if per_element or any(v.shape != shape for v in inputs):
+            shapes = [v.shape for v in inputs]
+            if per_element:
+                shapes += [np.shape(v) for v in params]
+            shape = np.broadcast_shapes(*shapes)
+        n = 1
+        for size in shape:
+            n *= size
         arrays = [np.ascontiguousarray(v if v.shape == shape else np.broadcast_to(v, shape)).reshape(n)
                   for v in inputs]
         if per_element:
@@ -160,7 +176,6 @@ class CompiledKernels:
                 values[j] = np.broadcast_to(np.asarray(v, dtype=float), shape).reshape(n)
             function = self._functions[f"{name}_p"]
         else:
-            values = np.array([float(v) for v in params])
             function = self._functions[name]
         if values.shape[0] != self.n_params:
             raise TypeError(f"{name} takes {self.n_params} parameters, got {values.shape[0]}")
