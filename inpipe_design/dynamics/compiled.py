@@ -185,8 +185,10 @@ class CompiledKernels:
 
 
 def load(module, folder: Path) -> CompiledKernels | None:
-    """The compiled kernels of the generated ``module``, compiled into ``folder`` on first use; None when they are
-    not available (no ``C_SOURCE`` in the module, no compiler, a failing compile, a folder not writable).
+    """The compiled kernels of the generated ``module``, compiled into ``folder`` on first use.
+
+    None when they are not available: no ``C_SOURCE`` in the module, no compiler, a failing compile, a folder that
+    cannot be written.
 
     Parameters
     ----------

@@ -264,8 +264,10 @@ class DynamicModel:
         self.symbolic_latex: dict = dict(module.SYMBOLIC_LATEX)
 
     def compiled_kernels(self) -> compiled.CompiledKernels | None:
-        """The compiled kernels, compiled or loaded on the first call; None when ``INPIPE_COMPILED=0`` or they are
-        not available (no compiler, a failing compile, a read-only cache: the numpy code is used).
+        """The compiled kernels (``dynamics.compiled``), compiled or loaded on the first call.
+
+        None when ``INPIPE_COMPILED=0`` or they are not available (no compiler, a failing compile, a read-only
+        cache): the numpy code is used.
 
         Returns
         -------
