@@ -18,7 +18,7 @@ from inpipe_design.dynamics.model import DynamicModel, load_model
 from inpipe_design.pipeline.monte_carlo import design_setup
 from inpipe_design.sim.closed_loop import RunBatch, simulate_batch
 
-pytestmark = pytest.mark.skipif(compiled.find_compiler() is None, reason="no C compiler (cc, gcc) on PATH")
+pytestmark = pytest.mark.skipif(compiled.find_compiler() is None, reason="no C compiler (cc, gcc, clang) on PATH")
 
 
 @pytest.fixture(scope="module")
@@ -111,7 +111,7 @@ def test_numpy_code_when_disabled_or_without_a_compiler(monkeypatch, tmp_path):
     fresh = DynamicModel(module, root=tmp_path)
     assert fresh.compiled_kernels() is None
     monkeypatch.delenv("INPIPE_COMPILED")
-    monkeypatch.setenv("PATH", str(tmp_path / "empty"))  # neither cc nor gcc
+    monkeypatch.setenv("PATH", str(tmp_path / "empty"))  # no cc, gcc or clang
     assert compiled.find_compiler() is None
     fresh = DynamicModel(module, root=tmp_path)
     assert fresh.compiled_kernels() is None

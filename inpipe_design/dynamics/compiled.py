@@ -2,11 +2,12 @@
 
 The generated module carries ``C_SOURCE`` (``codegen``: ``wall_batch``, ``motion_batch`` and ``motion_slip_batch``
 as C99, the same lines and common subexpressions, one loop over the elements). On first use it is compiled with
-the system C compiler (``cc``, else ``gcc``; ``-O2``, no fast-math: IEEE semantics) into the dynamics cache folder,
-next to the generated ``.py``, as ``model_<key>_<hash of the C source>.so`` (written to a temporary name, then
-``os.replace``: a concurrent process never loads half a file), loaded with ``ctypes`` and reused from there by
-later processes. Without a compiler, with a failing compile or a read-only cache folder, :func:`load` returns
-None and the model keeps the numpy code (one debug log line). ``INPIPE_COMPILED=0`` forces the numpy code.
+the system C compiler (``cc``, else ``gcc``, else ``clang``; ``-O2``, no fast-math: IEEE semantics) into the
+dynamics cache folder, next to the generated ``.py``, as ``model_<key>_<hash of the C source>.so`` (written to a
+temporary name, then ``os.replace``: a concurrent process never loads half a file), loaded with ``ctypes`` and
+reused from there by later processes. Without a compiler, with a failing compile or a read-only cache folder,
+:func:`load` returns None and the model keeps the numpy code (one debug log line).
+``INPIPE_COMPILED=0`` forces the numpy code.
 """
 
 from __future__ import annotations
@@ -47,14 +48,14 @@ def enabled() -> bool:
 
 
 def find_compiler() -> str | None:
-    """The C compiler on ``PATH``: ``cc``, else ``gcc``; None when there is neither.
+    """The C compiler on ``PATH``: ``cc``, else ``gcc``, else ``clang``; None when there is none.
 
     Returns
     -------
     str or None
         The compiler's path.
     """
-    for name in ("cc", "gcc"):
+    for name in ("cc", "gcc", "clang"):
         path = shutil.which(name)
         if path:
             return path
@@ -86,7 +87,7 @@ def _compile(source: str, path: Path) -> str | None:
     """Compile ``source`` into ``path`` atomically; None on success, else why not."""
     compiler = find_compiler()
     if compiler is None:
-        return "no C compiler (cc, gcc) on PATH"
+        return "no C compiler (cc, gcc, clang) on PATH"
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         work = tempfile.mkdtemp(prefix=".tmp-cc-", dir=path.parent)
