@@ -15,7 +15,23 @@ from inpipe_design.control.lqr import input_loop_margins, sampled_input_loop_mar
 
 
 def _scalar_only(monkeypatch, module):
-    """Make ``module`` call loop_margins without its grid: the per-frequency path of before."""
+    """Make ``module`` call loop_margins without its grid and the gain-range scan without its batched eigenvalues:
+    the per-frequency and per-gain paths of before."""
+    import inpipe_design.control.sampled as sampled
+
+    original_range = sampled.stable_gain_range
+
+    def one_gain_at_a_time(eigenvalues, sample_time, *, rel_tol=1e-10, eigenvalues_many=None):
+        if eigenvalues_many is not None:  # the batched eigenvalues equal the one-by-one ones
+            gains = np.array([0.37, 1.0, 2.9, 41.0])
+            for g, row in zip(gains, np.asarray(eigenvalues_many(gains)), strict=True):
+                np.testing.assert_allclose(np.sort(np.abs(row)), np.sort(np.abs(eigenvalues(g))), rtol=1e-9)
+        return original_range(eigenvalues, sample_time, rel_tol=rel_tol)
+
+    monkeypatch.setattr(sampled, "stable_gain_range", one_gain_at_a_time)
+    if hasattr(module, "stable_gain_range"):
+        monkeypatch.setattr(module, "stable_gain_range", one_gain_at_a_time)
+
     def scalar(response, w_min, w_max, points=4000, *, real_at_end=False, response_grid=None):
         grid = np.geomspace(w_min, w_max, points)
         if response_grid is not None:  # the batched values equal the scalar ones on the whole grid
@@ -43,7 +59,8 @@ def _plant(seed: int):
 def _same(batched, scalar):
     assert len(batched) == len(scalar)
     for x, y in zip(batched, scalar, strict=True):
-        for name in ("phase_margin_deg", "gain_crossover_rad_per_s", "gain_margin_upper", "gain_margin_lower"):
+        for name in ("phase_margin_deg", "gain_crossover_rad_per_s", "gain_margin_upper", "gain_margin_lower",
+                     "phase_crossover_upper_rad_per_s", "phase_crossover_lower_rad_per_s"):
             u, v = getattr(x, name), getattr(y, name)
             assert (np.isnan(u) and np.isnan(v)) or u == pytest.approx(v, rel=1e-9, abs=1e-12), name
 

@@ -321,7 +321,12 @@ def sampled_input_loop_margins(A: np.ndarray, B: np.ndarray, K: np.ndarray, samp
             gains[i] = g
             return np.linalg.eigvals(F - G @ (gains[:, None] * Kxi))
 
-        gains = stable_gain_range(eigenvalues, sample_time)
+        def eigenvalues_many(g, i=i):  # the same matrices at an array of gains, one batched call
+            gains = np.ones((np.size(g), m))
+            gains[:, i] = g
+            return np.linalg.eigvals(F - G @ (gains[:, :, None] * Kxi))
+
+        gains = stable_gain_range(eigenvalues, sample_time, eigenvalues_many=eigenvalues_many)
         others = [j for j in range(m) if j != i]
         f_other = F - G[:, others] @ Kxi[others, :]
         g_i, k_i = G[:, i], Kxi[i, :]

@@ -607,7 +607,14 @@ def discrete_loop_margins(design: PidDesign, computation_delay: int = 0) -> Loop
         bottom = np.hstack([-Bc @ Cxi, Ac])
         return np.linalg.eigvals(np.vstack([top, bottom]))
 
-    gains = stable_gain_range(eigenvalues, g.sample_time)
+    def eigenvalues_many(k):  # the same matrices at an array of loop gains, one batched call
+        kG = np.asarray(k, float)[:, None, None] * G
+        top = np.concatenate([F - kG @ Dc @ Cxi, kG @ Cc], axis=-1)
+        bottom_row = np.hstack([-Bc @ Cxi, Ac])
+        bottom = np.broadcast_to(bottom_row, (top.shape[0], *bottom_row.shape))
+        return np.linalg.eigvals(np.concatenate([top, bottom], axis=-2))
+
+    gains = stable_gain_range(eigenvalues, g.sample_time, eigenvalues_many=eigenvalues_many)
     nyquist = math.pi / g.sample_time
     if gains.nominal_stable:
         frequency = loop_margins(response, 1e-3 * design.bandwidth, nyquist, real_at_end=True,

@@ -184,8 +184,24 @@ def _bisect(eigenvalues, stable: float, unstable: float, rel_tol: float) -> tupl
     return 0.5 * (stable + unstable), angle
 
 
+#: Gains of the outward scan evaluated per batched eigenvalue call (when ``eigenvalues_many`` is given) [-].
+SCAN_CHUNK = 128
+
+
+def _first_unstable(eigenvalues_many, gains: np.ndarray) -> int | None:
+    """Index of the first gain of ``gains`` whose spectral radius is >= 1, scanning in chunks; None: none."""
+    for start in range(0, gains.size, SCAN_CHUNK):
+        chunk = gains[start:start + SCAN_CHUNK]
+        radii = np.max(np.abs(np.asarray(eigenvalues_many(chunk))), axis=-1)
+        unstable = np.flatnonzero(~(radii < 1.0))
+        if unstable.size:
+            return start + int(unstable[0])
+    return None
+
+
 def stable_gain_range(eigenvalues: Callable[[float], np.ndarray], sample_time: float, *,
-                      rel_tol: float = 1e-10) -> GainRange:
+                      rel_tol: float = 1e-10,
+                      eigenvalues_many: Callable[[np.ndarray], np.ndarray] | None = None) -> GainRange:
     """Interval of the gain factor g around 1 with a stable closed loop, by eigenvalue bisection.
 
     Parameters
@@ -196,6 +212,10 @@ def stable_gain_range(eigenvalues: Callable[[float], np.ndarray], sample_time: f
         Sample time T [s], to turn the angle of the critical eigenvalue into a frequency.
     rel_tol : float, optional
         Relative width [-] to which each crossing is bisected.
+    eigenvalues_many : callable, optional
+        ``eigenvalues_many(g) -> ndarray (len(g), n)``: the same eigenvalues at an array of gains, one batched
+        call; the outward scan then takes :data:`SCAN_CHUNK` gains per call (the same first unstable gain as
+        one by one, tests/sampled_test.py).
 
     Returns
     -------
@@ -207,23 +227,18 @@ def stable_gain_range(eigenvalues: Callable[[float], np.ndarray], sample_time: f
     if not nominal < 1.0:
         return GainRange(1.0, 1.0, math.nan, math.nan, nominal)
     steps = int(math.ceil(math.log(SCAN_MAX_GAIN) / math.log(SCAN_RATIO)))
-
-    upper, w_upper = math.inf, math.nan
-    previous = 1.0
-    for k in range(1, steps + 1):
-        g = SCAN_RATIO**k
-        if _radius_and_angle(eigenvalues(g))[0] >= 1.0:
-            upper, angle = _bisect(eigenvalues, previous, g, rel_tol)
-            w_upper = angle / sample_time
-            break
-        previous = g
-
-    lower, w_lower = 0.0, math.nan
-    previous = 1.0
-    for g in (SCAN_RATIO**-k for k in range(1, steps + 1)):
-        if _radius_and_angle(eigenvalues(g))[0] >= 1.0:
-            lower, angle = _bisect(eigenvalues, previous, g, rel_tol)
-            w_lower = angle / sample_time
-            break
-        previous = g
+    bounds = []
+    for sign in (1, -1):  # upward for the upper bound, downward for the lower one
+        scan = [SCAN_RATIO ** (sign * k) for k in range(1, steps + 1)]
+        if eigenvalues_many is not None:
+            first = _first_unstable(eigenvalues_many, np.array(scan))
+        else:
+            first = next((k for k, g in enumerate(scan) if _radius_and_angle(eigenvalues(g))[0] >= 1.0), None)
+        if first is None:
+            bounds.append((math.inf if sign > 0 else 0.0, math.nan))
+            continue
+        previous = 1.0 if first == 0 else scan[first - 1]
+        bound, angle = _bisect(eigenvalues, previous, scan[first], rel_tol)
+        bounds.append((bound, angle / sample_time))
+    (upper, w_upper), (lower, w_lower) = bounds
     return GainRange(lower, upper, w_lower, w_upper, nominal)
