@@ -24,10 +24,28 @@ EXAMPLE = REPO / "configs" / "optimize" / "spring_anchor.yaml"
 TARGET_RATIO = 30.0
 
 
+_ENV: dict[str, str] = {}
+
+
+def _fresh_step_cache(folder: Path) -> None:
+    """Every run of this benchmark gets a step cache of its own, empty but for the symbolic derivation (and its
+    compiled kernels) and the units: no step of the optimum can come from an earlier run."""
+    import shutil
+
+    from inpipe_design.config.paths import cache_root
+
+    root = folder / "cache"
+    root.mkdir()
+    for part in ("dynamics", "units"):
+        if (cache_root() / part).is_dir():
+            shutil.copytree(cache_root() / part, root / part)
+    _ENV["INPIPE_CACHE_DIR"] = str(root)
+
+
 def _wall(args: list[str], expect: tuple[int, ...] = (0,)) -> float:
     started = time.perf_counter()
     done = subprocess.run([sys.executable, "-m", "inpipe_design", *args], capture_output=True, text=True,
-                          env={**os.environ, "MPLBACKEND": "Agg"}, cwd=REPO)
+                          env={**os.environ, "MPLBACKEND": "Agg", **_ENV}, cwd=REPO)
     seconds = time.perf_counter() - started
     if done.returncode not in expect:
         raise SystemExit(f"inpipe {' '.join(args)} exited {done.returncode}:\n{done.stdout}\n{done.stderr}")
@@ -50,6 +68,7 @@ def main() -> None:
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
+        _fresh_step_cache(folder)
         _wall(["spring", "--json"])  # the step cache and the OS file cache as for any later run
         springs = sorted(_wall(["spring", "--json"]) for _ in range(args.repeat))
         spring = springs[len(springs) // 2]

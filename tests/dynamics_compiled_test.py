@@ -165,3 +165,20 @@ def test_closed_loop_traces_equal_with_both_paths(setup, monkeypatch):
     scale = np.max(np.abs(tilt_slow))
     assert np.max(np.abs(tilt_fast - tilt_slow)) <= 1e-11 * scale
     np.testing.assert_allclose(fast.q[:, :, 0], slow.q[:, :, 0], rtol=0, atol=1e-11 * np.max(np.abs(slow.q[:, :, 0])))
+
+
+def test_a_new_batch_of_designs_is_not_served_the_last_ones_parameters(model, setup, monkeypatch):
+    # the kernels keep the (n_params, n) array of the last per-element tuple: another tuple, or the same
+    # tuple at another shape, must be evaluated with its own numbers (the numpy code is the reference)
+    n = 32
+    q, qd, force = _states(setup.mechanics.params, n, 5)
+    beta = model.arm_angles_batch(q[:, 1], q[:, 2], setup.mechanics.params.values())
+    first = _design_batch(setup.mechanics.params, n, 11).values()
+    second = _design_batch(setup.mechanics.params, n, 12).values()
+    for p, rows in ((first, slice(None)), (first, slice(None)), (second, slice(None)), (first, slice(None)),
+                    (first, slice(0, 7))):
+        args = (q[rows], qd[rows], beta[rows], force[rows], tuple(np.asarray(v)[rows] if np.ndim(v) else v
+                                                                   for v in p) if rows != slice(None) else p)
+        got = model.motion_batch(*args)
+        want = _numpy(model, monkeypatch, lambda args=args: model.motion_batch(*args))
+        assert _relative(got, want, len(q[rows])) < 1e-12

@@ -131,6 +131,7 @@ class CompiledKernels:
         self.n_params = n_params
         self._library = library
         self._params: tuple | None = None  # (the last tuple of float parameters, its float64 array)
+        self._params_per_element: tuple | None = None  # (the last per-element tuple, its shape, its array)
         self._functions = {}
         for name, (inputs, _) in self.kernels.items():
             for variant in (name, f"{name}_p"):
@@ -172,9 +173,16 @@ class CompiledKernels:
         arrays = [np.ascontiguousarray(v if v.shape == shape else np.broadcast_to(v, shape)).reshape(n)
                   for v in inputs]
         if per_element:
-            values = np.empty((self.n_params, n))
-            for j, v in enumerate(params):
-                values[j] = np.broadcast_to(np.asarray(v, dtype=float), shape).reshape(n)
+            # A batch of designs: the same parameter tuple (the stacked setup's) on every call of a run, so its
+            # (n_params, n) array is kept while the tuple object and the shape stay the same.
+            kept = self._params_per_element
+            if kept is not None and kept[0] is params and kept[1] == shape:
+                values = kept[2]
+            else:
+                values = np.empty((self.n_params, n))
+                for j, v in enumerate(params):
+                    values[j] = np.broadcast_to(np.asarray(v, dtype=float), shape).reshape(n)
+                self._params_per_element = (params, shape, values)
             function = self._functions[f"{name}_p"]
         else:
             function = self._functions[name]
