@@ -2,8 +2,13 @@
 # In-pipe Robot for Water Distribution Systems" (the paper). Values the paper gives cite it; values it
 # does not give are marked `assumed` with a one-line reason. Every value carries its unit.
 # This file is also the packaged default design used when `inpipe` gets no config. It differs from the paper's
-# published choices (configs/paper-as-published.yaml, which fails its margins) in two values: motor.driver and
-# dynamics.lateral_friction (docs/power.md section 7, docs/model.md section 7b).
+# published choices (configs/paper-as-published.yaml, which fails its margins) in motor.driver and
+# dynamics.lateral_friction (docs/power.md section 7, docs/model.md section 7b), and, for the region-of-attraction
+# gate of issue 18 (docs/control.md, "Region of attraction"), in the spring (stiffness 60 kN/m, free length 115 mm,
+# 6.5 mm wire, index 5.6), the pin diameter (1/4 in), sensors.encoder.speed_method (mt) and
+# control.trajectory.tilt_feedforward (nonlinear). The previous design (42 kN/m, s0 = sqrt(a^2 + t^2) = 109.1 mm,
+# index 6, 0.2 in pins, eq 25 encoder speed, linear feedforward) passes every other margin but recovers only from
+# 12.5 deg at 0.1 m/s and 5.0 deg at 0.35 m/s (criterion 15 deg).
 name: paper-robot
 description: Three-wheel wall-press in-pipe robot of the paper, sized for the 0.5 m/s vs 0.7 m/s extreme flow.
 
@@ -28,14 +33,21 @@ robot:
     wheel: {value: "2.0e-5 kg*m^2", source: "assumed: 50 mm ABS wheel of about 30 g, m r^2 / 2 with a rim"}
 
 spring:
-  stiffness: {value: "42 kN/m", source: "chosen at or above K_required, the maximum of G over the range (paper eq 16, Fig. 9)"}
+  # Issue 18 (this toolkit's design change, not a paper value; docs/control.md, "The two options on the default
+  # map"): the previous 42 kN/m spring with s0 = 109.1 mm (no pretension at the anchors) recovers from 12.5 deg at
+  # most, the top wheel slips; with both controller options below the region gate (15 deg) passes only from 60 kN/m,
+  # and a 5.9 mm longer free length (less preload, a smaller static hold torque) then gives 19.5 deg
+  # (configs/optimize/region_spring.yaml: spring, motor and battery margins all pass).
+  stiffness: {value: "60 kN/m", source: "design change for issue 18 (not the paper's): above K_required 54.6 kN/m (ratio 1.10; paper eq 16, Fig. 9) and the 60 kN/m at which the region gate first passes with both controller options (56 kN/m: 14.58 deg); region with s0 115 mm: 19.53 deg, recovered fraction 0.667 at 0.1 and 0.35 m/s (docs/control.md). Previous design: 42 kN/m"}
+  free_length: {value: "115 mm", source: "design change for issue 18 (not the paper's; default sqrt(a^2 + t^2) = 109.1 mm): less preload, so less hold torque at a tilt; static hold at (-12.5, -7.5) deg: top-wheel slip 0.62 against 0.94 at 109.1 mm (docs/control.md); region_spring.yaml optimum 115.0 mm; free-length margin 1.11"}
   design:
     material: music_wire
-    spring_index: {value: "6", source: "assumed: in Shigley's 4-12 range; C = 8 gives a 114 mm spring with full-loop hooks that does not fit s0 = 109 mm, C = 6 gives 103 mm"}
+    wire_diameter: {value: "6.5 mm", source: "design change for issue 18 (not the paper's): the region_spring.yaml optimum (previously unset: the smallest preferred wire that passes, 6.5 mm at 60 kN/m as well); with the previous index 6 and s0 109.1 mm that wire fails at 60 kN/m in shear (0.949), hook bending (0.837) and hook torsion (0.845)"}
+    spring_index: {value: "5.6", source: "design change for issue 18 (the optimum 5.59 rounded; previously 6): D = 36.4 mm; hook bending ratio 1.107, hook torsion 1.13, shear 1.25, free length 1.109 (in Shigley's 4-12 range)"}
     allowable_fraction: {value: "0.45", source: "Shigley Table 10-7: extension spring body, 45 % of S_ut"}
 
 pins:
-  diameter: {value: "0.2 in", source: "paper section III.A: 0.2 in diameter anchor pins"}
+  diameter: {value: "0.25 in", source: "design change for issue 18 (the paper's: 0.2 in, section III.A): the 60 kN/m spring's peak force 1412 N needs 6.12 mm or more (0.2 in with s0 109.1 mm: pin bending 0.746); 1/4 in, the next standard size: pin bending ratio 1.82, shear 15.2"}
   length: {value: "0.9 in", source: "paper section III.A: 0.9 in long anchor pins"}
   material: {value: aisi_416_hardened, source: "assumed: the paper names AISI 416 but not its condition; hardened and tempered at 1200 F (annealed yields in bending: 549 MPa > 276 MPa)"}
 
@@ -96,6 +108,7 @@ control:
   trajectory:
     acceleration: {value: "0.1 m/s^2", source: "paper section V.A.2: 0.2 m/s in about 3 s, 0.3 m/s in 2.5 s, 0.35 m/s in about 5 s (0.07-0.12 m/s^2)"}
     tilt_time: {value: "1 s", source: "paper section V.A.2: the stabilizing states reach zero in one to two seconds"}
+    tilt_feedforward: {value: nonlinear, source: "design change for issue 18 (the paper's eq 19 feedforward is linear): the linear hold torque is 1.61x the nonlinear model's at (-12.5, 0) deg, the top wheel slips (1.61) in the first samples; the nonlinear model's hold torque takes it to 0.97 and the region from 12.5 to 13.5 deg at 42 kN/m, 19.5 deg with the spring above (docs/control.md); one model evaluation per sample"}
 
 sensors:
   imu:
@@ -113,6 +126,7 @@ sensors:
     mounted_on: motor
     timer_resolution: {value: "4 us", source: "Arduino reference, micros(): 4 microsecond resolution on 16 MHz boards (the paper's Mega2560)"}
     timeout: {value: "0.1 s", source: "assumed: a wheel slower than one pulse per 100 ms reads as standing"}
+    speed_method: {value: mt, source: "design change for issue 18 (the paper's eq 25 is last_period): at 0.35 m/s a pulse period is 16.9 us against the 4 us timer, the eq-25 reading jumps by +/-10 % and the body rate exceeds 4 deg/s from 5.0 deg (region gate); the M/T method (first to last pulse of a sample) reads within 0.08 %, sim-0.35 body rate 3.07 -> 0.83 deg/s; the firmware must do the same (docs/control.md)"}
 
 # sim-*: the ADAMS-MATLAB co-simulation, here against the design flow (section III) as the disturbance;
 # exp-*: the dry 14 in PVC test pipe of section V.A (no water flow: drag none).
