@@ -28,7 +28,9 @@ def test_json_parses_and_is_si(cli, tmp_cache):
         assert key in doc
     assert doc["normal_force_required_N"] == pytest.approx(7.5)
     assert doc["traction_per_wheel_N"] == pytest.approx(6.0)
-    assert doc["worst_case_pipe_radius_m"] == pytest.approx(4.5 * INCH)  # metres, not inches or mm
+    # metres, not inches or mm; the 11 in pipe with the bundled s0 = 115 mm (issue 18; by hand in
+    # tests/spring_test.py::test_bundled_worst_case_is_the_largest_pipe)
+    assert doc["worst_case_pipe_radius_m"] == pytest.approx(11 * INCH)
     radii = [row["pipe_radius_m"] for row in doc["curve"]]
     assert min(radii) == pytest.approx(4.5 * INCH) and max(radii) == pytest.approx(11 * INCH)
     assert {"pipe_radius_m", "arm_angle_deg", "spring_length_m", "spring_force_N", "stiffness_N_per_m"} <= set(
@@ -37,7 +39,7 @@ def test_json_parses_and_is_si(cli, tmp_cache):
         assert {"name", "value", "limit", "passed"} <= set(margin)
         assert margin["passed"] is True
     assert doc["spring_design"]["wire_diameter_m"] < 0.02  # a wire in metres
-    assert doc["pins"]["diameter_m"] == pytest.approx(0.2 * INCH)
+    assert doc["pins"]["diameter_m"] == pytest.approx(0.25 * INCH)  # the bundled 1/4 in pin (issue 18)
 
 
 def test_out_writes_csv_png_json(cli, tmp_path):
@@ -86,7 +88,7 @@ BAD_FILES = [
      "(0, 2]"),
     ('radius_min: {value: "4.5 in"', 'radius_min: {value: "12 in"', "pipe.radius_min", "smaller than"),
     ('radius_max: {value: "11 in"', 'radius_max: {value: "20 in"', "pipe.radius_max", "reach"),
-    ('spring:\n', 'spring:\n  free_length: "150 mm"\n', "spring.free_length", "slack"),
+    ('free_length: {value: "115 mm"', 'free_length: {value: "150 mm"', "spring.free_length", "slack"),
     ('pipe:\n', 'pipe: [1, 2\n', "bad.yaml", "not valid YAML"),
 ]
 

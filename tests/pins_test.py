@@ -1,4 +1,4 @@
-"""Anchor pins (0.2 in x 0.9 in AISI 416) in double shear and mid-span bending, by hand."""
+"""Anchor pins (the paper's 0.2 in x 0.9 in AISI 416; the bundled design's 1/4 in) in shear and bending, by hand."""
 
 from __future__ import annotations
 
@@ -49,11 +49,20 @@ def _run_spring(config):
 
 
 def test_paper_pins_pass_hardened_and_fail_annealed(paper_config, tmp_cache):
-    """The peak spring force bends the 0.2 in pin to about 549 MPa: above annealed 416's yield, below H&T."""
+    """The bundled 1/4 in pin (issue 18; the paper's is 0.2 in) under the 60 kN/m spring's peak force.
+
+    By hand: F = K (s(H_min) - s0) = 60 kN/m x (138.53 - 115) mm = 1412 N (s = sqrt(a^2 + t^2 + 2 a t cos(beta)) at
+    4.5 in, beta = 10.79 deg); sigma = 32 (F L / 4) / (pi d^3) = 321 MPa: above annealed 416's 40 ksi (276 MPa)
+    yield, below the hardened 85 ksi (586 MPa).
+    """
+    assert paper_config.pins.diameter == pytest.approx(0.25 * INCH)
     hardened = _run_spring(paper_config)
     by_name = {m.name: m for m in hardened.margins}
     force = hardened.summary["peak_spring_force_N"]
-    sigma = 32 * (force * 0.9 * INCH / 4) / (math.pi * (0.2 * INCH) ** 3)
+    a, t, beta = 0.103, 0.036, math.asin((4.5 * INCH - 0.05 - 0.025) / 0.21)
+    assert force == pytest.approx(60e3 * (math.sqrt(a * a + t * t + 2 * a * t * math.cos(beta)) - 0.115), rel=1e-9)
+    sigma = 32 * (force * 0.9 * INCH / 4) / (math.pi * (0.25 * INCH) ** 3)
+    assert sigma == pytest.approx(321e6, rel=2e-3) and 40 * KSI < sigma < 85 * KSI
     assert by_name["spring.pins.bending_stress"].value == pytest.approx(sigma, rel=1e-12)
     assert by_name["spring.pins.bending_stress"].passed
     assert by_name["spring.pins.shear_stress"].passed

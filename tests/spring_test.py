@@ -55,19 +55,25 @@ def test_top_wheel_force_on_a_slope():
 
 
 def test_hand_computed_stiffness_at_one_radius(paper_config):
-    """G at H = 0.2 m, worked out with plain math from the paper's a, t, f_s, mu_s and the assumed arm."""
+    """G at H = 0.2 m, worked out with plain math from the paper's a, t, f_s, mu_s and the assumed arm.
+
+    The free length is the bundled design's 115 mm (issue 18; the paper's sqrt(a^2 + t^2) = 109.1 mm gave 13.51 kN/m
+    here): 331.6 N over s - s0 = 133.66 - 115 mm, 17.77 kN/m.
+    """
     a, t = 0.103, 0.036
     r_o, arm_l, r_w, mass = 0.05, 0.21, 0.025, 2.0
     f_s, mu = 6.0, 0.8
     h = 0.2
     beta = math.asin((h - r_o - r_w) / arm_l)
     s = math.sqrt(a * a + t * t + 2 * a * t * math.cos(beta))
-    s0 = math.sqrt(a * a + t * t)
+    s0 = 0.115  # configs/paper.yaml spring.free_length
     moment_arm = a * t * math.sin(beta) / s
     n_req = f_s / mu + mass * G0
     force = (n_req * arm_l * math.cos(beta) + f_s * (h - r_o)) / moment_arm
     expected = force / (s - s0)
+    assert expected == pytest.approx(17.77e3, rel=1e-3)
 
+    assert paper_config.spring.free_length == pytest.approx(s0)
     arm = arm_geometry(paper_config)
     n_code = top_wheel_normal_force_required(normal_force_required(f_s, mu), mass)
     assert float(spring_force_required(h, n_code, f_s, arm)) == pytest.approx(force, rel=1e-10)
@@ -115,10 +121,40 @@ def test_maximum_is_the_true_maximum(paper_path, overrides):
     assert result.worst_case_pipe_radius_m == pytest.approx(grid_radius, abs=2e-3)
 
 
-def test_paper_worst_case_is_the_smallest_pipe(paper_config):
-    """With the arm flattest in the 4.5 in pipe the spring has the shortest moment arm: G is largest there."""
-    result = characterize_spring(**_inputs(paper_config))
+def test_paper_worst_case_is_the_smallest_pipe(paper_path):
+    """With the arm flattest in the 4.5 in pipe the spring has the shortest moment arm: G is largest there.
+
+    That holds for the paper's free length s0 = sqrt(a^2 + t^2) = 109.1 mm (set here explicitly; the bundled design
+    has 115 mm since issue 18): by hand G(4.5 in) = 1193.6 N / 29.4 mm = 40.6 kN/m against G(11 in) = 86.7 N /
+    7.5 mm = 11.5 kN/m.
+    """
+    from inpipe_design.config import load_config
+
+    cfg = load_config(paper_path, [f"spring.free_length={math.hypot(0.103, 0.036)} m"])
+    result = characterize_spring(**_inputs(cfg))
     assert result.worst_case_pipe_radius_m == pytest.approx(4.5 * 0.0254, abs=1e-9)
+
+
+def test_bundled_worst_case_is_the_largest_pipe(paper_config):
+    """With s0 = 115 mm (issue 18) the spring is nearly slack in the 11 in pipe: G is largest there.
+
+    By hand (f_s = 6 N, mu_s = 0.8, N_req = 7.5 N + m g): at H = 11 in beta = asin((H - r_O - R_w) / l) = 76.74 deg,
+    s = 116.65 mm, d = a t sin(beta) / s = 30.94 mm, F = [N_req l cos(beta) + f_s (H - r_O)] / d = 86.66 N over
+    s - s0 = 1.65 mm: 52.7 kN/m; at 4.5 in 1193.6 N over 23.53 mm: 50.7 kN/m.
+    """
+    a, t, r_o, arm_l, r_w = 0.103, 0.036, 0.05, 0.21, 0.025
+    n_req = 6.0 / 0.8 + 2.0 * G0
+
+    def g(h):
+        beta = math.asin((h - r_o - r_w) / arm_l)
+        s = math.sqrt(a * a + t * t + 2 * a * t * math.cos(beta))
+        force = (n_req * arm_l * math.cos(beta) + 6.0 * (h - r_o)) / (a * t * math.sin(beta) / s)
+        return force / (s - 0.115)
+
+    assert g(11 * 0.0254) == pytest.approx(52.7e3, rel=1e-3) and g(4.5 * 0.0254) == pytest.approx(50.7e3, rel=1e-3)
+    result = characterize_spring(**_inputs(paper_config))
+    assert result.worst_case_pipe_radius_m == pytest.approx(11 * 0.0254, abs=1e-9)
+    assert result.stiffness_required_N_per_m == pytest.approx(g(11 * 0.0254), rel=1e-9)
 
 
 def test_required_stiffness_rolls_with_margin_exactly_one(paper_config):
@@ -131,14 +167,14 @@ def test_required_stiffness_rolls_with_margin_exactly_one(paper_config):
 
 
 def test_rolling_margin_of_a_stiffer_spring(paper_config):
-    """Hand form: margin = mu [K (s - s0) d - f_s (H - r_O)] / (l cos(beta)) - m g) / f_s at H_min."""
+    """Hand form: margin = mu [K (s - s0) d - f_s (H - r_O)] / (l cos(beta)) - m g) / f_s at H_min, s0 = 115 mm."""
     arm = arm_geometry(paper_config)
     k, h = 50_000.0, paper_config.pipe.radius_min
     a, t = arm.anchor_arm, arm.anchor_body
     beta = math.asin((h - arm.hinge_radius - arm.wheel_radius) / arm.arm_length)
     s = math.sqrt(a * a + t * t + 2 * a * t * math.cos(beta))
     d = a * t * math.sin(beta) / s
-    press = (k * (s - math.hypot(a, t)) * d - 6.0 * (h - arm.hinge_radius)) / (arm.arm_length * math.cos(beta))
+    press = (k * (s - 0.115) * d - 6.0 * (h - arm.hinge_radius)) / (arm.arm_length * math.cos(beta))
     expected = 0.8 * (press - 2.0 * G0) / 6.0
     assert float(rolling_margin(h, k, 6.0, 0.8, 2.0, 0.0, arm)) == pytest.approx(expected, rel=1e-10)
 
