@@ -1,6 +1,6 @@
 """The encoder speed by the M/T method (``sensors.encoder.speed_method: mt``) against a hand count.
 
-The bundled design (configs/paper.yaml): 1024 counts per motor turn (ENX 16 EASY) on the 26:1 GPX22UP gearhead,
+The bundled design (configs/paper.yaml, which uses M/T since issue 18): 1024 counts per motor turn (ENX 16 EASY) on the 26:1 GPX22UP gearhead,
 so N = 26,624 pulses per wheel turn; wheel radius R_w = 25 mm; the 4 us Arduino micros() timer; T_s = 5 ms.
 
 Hand count at v = 0.35 m/s: one pitch is 2 pi R_w / N = 5.900 um of travel, a pulse every T_c = 5.900 um / 0.35 m/s
@@ -55,7 +55,9 @@ def test_the_bundled_encoder_is_the_hand_counted_one(bundled):
     assert bundled["radius"] == pytest.approx(0.025)
     assert bundled["tick"] == pytest.approx(4e-6)
     assert bundled["sample"] == pytest.approx(5e-3)
-    assert bundled["method"] == "last_period"  # the paper's eq 25 stays the default
+    # issue 18: the bundled design reads the speed by M/T (configs/paper.yaml); the paper's eq 25 is last_period,
+    # still the schema's default (tests/hold_feedforward_test.py checks the key reaches the loop)
+    assert bundled["method"] == "mt"
 
 
 def test_last_period_reading_jumps_between_two_tick_counts(bundled):

@@ -150,13 +150,21 @@ def test_config_key_reaches_the_closed_loop():
     from inpipe_design.pipeline.simulate import build_setup
     from inpipe_design.sim.closed_loop import RunBatch, SampledController
 
-    config = load_config(None, ["control.trajectory.tilt_feedforward=nonlinear", "sensors.encoder.speed_method=mt"])
-    assert load_config(None).control.trajectory.tilt_feedforward == "linear"  # default: the linear one
-    done = run_until(config, "simulate", include_last=False)
-    setup = build_setup(config, drag=done["drag"].payload, dynamics=done["dynamics"].payload,
-                        lqr=done["lqr"].payload, pid=done["pid"].payload, battery=done["battery"].payload)
-    assert (setup.tilt_feedforward, setup.encoder_speed_method) == ("nonlinear", "mt")
-    loop = SampledController(setup, RunBatch.of([math.radians(-12.5)], [0.0], 0.1, 1.0), steps=10)
-    assert loop.controller.feedforward is not None and loop.encoders.method == "mt"
+    # issue 18: the bundled design (configs/paper.yaml) sets both options; the schema's defaults stay the paper's
+    # linear eq-19 feedforward and eq-25 speed, so both values are checked to reach the loop from the config
+    bundled = load_config(None)
+    assert (bundled.control.trajectory.tilt_feedforward, bundled.sensors.encoder.speed_method) == ("nonlinear", "mt")
+    for options, expected in ((["control.trajectory.tilt_feedforward=nonlinear", "sensors.encoder.speed_method=mt"],
+                               ("nonlinear", "mt")),
+                              (["control.trajectory.tilt_feedforward=linear",
+                                "sensors.encoder.speed_method=last_period"], ("linear", "last_period"))):
+        config = load_config(None, options)
+        done = run_until(config, "simulate", include_last=False)
+        setup = build_setup(config, drag=done["drag"].payload, dynamics=done["dynamics"].payload,
+                            lqr=done["lqr"].payload, pid=done["pid"].payload, battery=done["battery"].payload)
+        assert (setup.tilt_feedforward, setup.encoder_speed_method) == expected
+        loop = SampledController(setup, RunBatch.of([math.radians(-12.5)], [0.0], 0.1, 1.0), steps=10)
+        assert (loop.controller.feedforward is not None) == (expected[0] == "nonlinear")
+        assert loop.encoders.method == expected[1]
     with pytest.raises(ConfigError, match="tilt_feedforward"):
         load_config(None, ["control.trajectory.tilt_feedforward=quadratic"])
