@@ -2,8 +2,12 @@
 
 Expected values: the spring that Shigley's Table 10-4 cannot make (music wire is covered up to 6.5 mm; a 200 kN/m
 spring of index 12 needs more) fails its stress margins because no preferred wire meets the body and hook
-stresses, as the issue words it; a 10 kN/m spring is below the 40.9 kN/m the paper's range needs (issue 6), so the
-top wheel slips. A margin that passes keeps exactly the JSON keys it had before causes existed.
+stresses, as the issue words it; a 10 kN/m spring is below the 40.9 kN/m the paper's range needs (issue 6; 54.6 kN/m
+with the bundled s0 = 115 mm of issue 18), so the top wheel slips. A margin that passes keeps exactly the JSON keys
+it had before causes existed.
+
+The bundled design fixes its wire (spring.design.wire_diameter = 6.5 mm, issue 18), so the no-wire cases run on a
+copy of it without that key (:func:`_choosing_wire`): the sizing then chooses the wire, as it did before.
 """
 
 from __future__ import annotations
@@ -48,8 +52,18 @@ def _verdicts(rows: list[str]) -> list[str]:
     return [row.split()[-1] for row in rows if not row.startswith("  cause: ")]
 
 
-def test_spring_command_lists_failing_margins_first_with_the_wire_cause(cli):
-    result = cli("spring", PAPER, *[a for o in NO_WIRE for a in ("--set", o)])
+def _choosing_wire(folder: Path) -> Path:
+    """configs/paper.yaml without its fixed wire diameter: the sizing takes the smallest preferred wire that passes."""
+    lines = PAPER.read_text(encoding="utf-8").splitlines(keepends=True)
+    kept = [line for line in lines if not line.lstrip().startswith("wire_diameter:")]
+    assert len(kept) == len(lines) - 1
+    path = folder / "choosing-wire.yaml"
+    path.write_text("".join(kept), encoding="utf-8")
+    return path
+
+
+def test_spring_command_lists_failing_margins_first_with_the_wire_cause(cli, tmp_path):
+    result = cli("spring", _choosing_wire(tmp_path), *[a for o in NO_WIRE for a in ("--set", o)])
     assert result.exit_code == 1, result.output
     rows = _table_rows(result.stdout)
     verdicts = _verdicts(rows)
@@ -62,13 +76,21 @@ def test_spring_command_lists_failing_margins_first_with_the_wire_cause(cli):
         assert rows[index + 1] == f"  cause: {NO_WIRE_CAUSE}"
 
 
-def test_json_carries_the_cause_of_failing_margins_only(cli):
-    result = cli("spring", PAPER, "--json", *[a for o in NO_WIRE for a in ("--set", o)])
+def test_json_carries_the_cause_of_failing_margins_only(cli, tmp_path):
+    result = cli("spring", _choosing_wire(tmp_path), "--json", *[a for o in NO_WIRE for a in ("--set", o)])
     margins = {m["name"]: m for m in json.loads(result.stdout)["margins"]}
     assert margins["spring.design.shear_stress"]["cause"] == NO_WIRE_CAUSE
     for margin in margins.values():
         if margin["passed"]:
             assert set(margin) == OLD_KEYS
+
+
+def test_a_fixed_wire_that_fails_names_its_key(cli):
+    # the bundled 6.5 mm wire (issue 18) under the same 200 kN/m spring: the cause is the fixed wire, not the table
+    result = cli("spring", PAPER, "--json", *[a for o in NO_WIRE for a in ("--set", o)])
+    margins = {m["name"]: m for m in json.loads(result.stdout)["margins"]}
+    assert not margins["spring.design.shear_stress"]["passed"]
+    assert "spring.design.wire_diameter = 6.5 mm" in margins["spring.design.shear_stress"]["cause"]
 
 
 @pytest.fixture

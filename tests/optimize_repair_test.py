@@ -3,9 +3,14 @@
 The probe problem: maximize the wheel press over K in 30-60 kN/m with only the rolling and stiffness margins
 constrained, verify: [spring]. The press grows with K (F = K (s - s0) through the arm), so the static optimum is
 K = 60 kN/m, the top of the range. There the spring's stress margins (which the search does not constrain) fail:
-docs/optimize.md's 60 kN/m figures (shear 0.949, hooks 0.84, pins 0.75). The bundled 42 kN/m passes them. The
+docs/optimize.md's 60 kN/m figures (shear 0.949, hooks 0.84, pins 0.75). The previous bundled 42 kN/m passes them. The
 walk must end on the edge: its point passes through the scalar pipeline (not the sweep path the walk used), and
 the next grid point toward the optimum fails a stress margin there.
+
+The probe is about the repair, not the bundled numbers: its base is configs/paper.yaml with the spring and pins it
+had before issue 18 (:func:`_previous_base`: wire chosen by the sizing, index 6, s0 = sqrt(a^2 + t^2), 0.2 in pins).
+The bundled 60 kN/m spring (6.5 mm wire, index 5.6, s0 115 mm, 1/4 in pins) passes its stress margins at the top
+of the range, so there it has nothing to repair.
 """
 
 from __future__ import annotations
@@ -22,8 +27,23 @@ REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "configs" / "paper.yaml"
 
 
+def _previous_base(folder: Path) -> Path:
+    """configs/paper.yaml with the spring and pins of the bundled design before issue 18."""
+    path = folder / "previous-paper.yaml"
+    if not path.is_file():
+        data = yaml.safe_load(PAPER.read_text(encoding="utf-8"))
+        spring = data["spring"]
+        spring["stiffness"] = {"value": "42 kN/m", "source": "the bundled design before issue 18"}
+        del spring["free_length"]  # the default sqrt(a^2 + t^2)
+        del spring["design"]["wire_diameter"]  # the smallest preferred wire that passes
+        spring["design"]["spring_index"] = {"value": "6", "source": "the bundled design before issue 18"}
+        data["pins"]["diameter"] = {"value": "0.2 in", "source": "paper section III.A"}
+        path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    return path
+
+
 def _spec(tmp_path: Path, **changes) -> Path:
-    body = {"name": "repair-probe", "base": str(PAPER),
+    body = {"name": "repair-probe", "base": str(_previous_base(tmp_path)),
             "variables": {"spring.stiffness": {"low": "30 kN/m", "high": "60 kN/m"}},
             "objective": {"maximize": "spring.wheel_normal_force_N"},
             "constraints": ["spring.rolling_margin", "spring.stiffness"],
@@ -33,12 +53,12 @@ def _spec(tmp_path: Path, **changes) -> Path:
     return path
 
 
-def _spring_margins(stiffness: float) -> dict[str, bool]:
+def _spring_margins(base: Path, stiffness: float) -> dict[str, bool]:
     from inpipe_design.config import load_config
     from inpipe_design.pipeline.cache import StepCache
     from inpipe_design.pipeline.run import run_design
 
-    config = load_config(PAPER, overrides=[("spring.stiffness", f"{stiffness} N/m")])
+    config = load_config(base, overrides=[("spring.stiffness", f"{stiffness} N/m")])
     run = run_design(config, cache=StepCache(), steps=("spring",))
     return {m.name: m.passed for m in run.margins}
 
@@ -73,13 +93,13 @@ def test_repair_walks_back_to_the_edge_of_the_verify_margins(tmp_path):
     stiffness = outcome.result.best.overrides["spring.stiffness"]
     assert 42e3 < stiffness < 60e3
     # independent of the walk's sweep path: the scalar pipeline passes every spring margin at the repaired K...
-    assert all(_spring_margins(stiffness).values())
+    assert all(_spring_margins(_previous_base(tmp_path), stiffness).values())
     # ...and the walk's nearest candidate toward the optimum fails one there: the point is on the edge, to the
     # walk's resolution
     walked = [e.row.overrides["spring.stiffness"] for e in outcome.result.history if e.phase == "repair"]
     nearer = min(k for k in walked if k > stiffness)
     assert nearer - stiffness < 0.1 * (60e3 - 42e3)
-    assert not all(_spring_margins(nearer).values())
+    assert not all(_spring_margins(_previous_base(tmp_path), nearer).values())
     # the written design file carries the repaired value and says how it was found
     written = yaml.safe_load((tmp_path / "out" / "optimized.yaml").read_text(encoding="utf-8"))
     assert "moved toward the start point" in written["spring"]["stiffness"]["source"]
