@@ -1,7 +1,8 @@
 """The encoder speed by the M/T method (``sensors.encoder.speed_method: mt``) against a hand count.
 
-The bundled design (configs/paper.yaml, which uses M/T since issue 18): 1024 counts per motor turn (ENX 16 EASY) on the 26:1 GPX22UP gearhead,
-so N = 26,624 pulses per wheel turn; wheel radius R_w = 25 mm; the 4 us Arduino micros() timer; T_s = 5 ms.
+The bundled design (configs/paper.yaml, which uses M/T since issue 18): 1024 counts per motor turn (ENX 16 EASY)
+on the 26:1 GPX22UP gearhead, so N = 26,624 pulses per wheel turn; wheel radius R_w = 25 mm; the 4 us Arduino
+micros() timer; T_s = 5 ms.
 
 Hand count at v = 0.35 m/s: one pitch is 2 pi R_w / N = 5.900 um of travel, a pulse every T_c = 5.900 um / 0.35 m/s
 = 16.857 us. Both ends of a period are read off the 4 us timer (rounded down), so a read period is 4 or 5 ticks,
