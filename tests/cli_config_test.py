@@ -17,7 +17,7 @@ def test_show_json_is_si_with_sources(cli):
     cfg = doc["config"]
     assert cfg["pipe"]["radius_min"] == pytest.approx(4.5 * INCH)
     assert cfg["robot"]["arm"]["spring_anchor_arm"] == pytest.approx(0.103)
-    assert cfg["spring"]["stiffness"] == pytest.approx(42_000.0)
+    assert cfg["spring"]["stiffness"] == pytest.approx(60_000.0)  # configs/paper.yaml: "60 kN/m" (issue 18), in N/m
     assert doc["sources"]["pipe.friction_coefficient"].startswith("paper")
     assert doc["origin"].endswith("paper.yaml")
     assert len(doc["config_hash"]) == 16

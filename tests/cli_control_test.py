@@ -90,13 +90,17 @@ def test_simulate_adhoc_json_with_trace(cli, paper_path):
 
 
 def test_weak_design_fails_its_criteria_with_exit_1(cli, paper_path):
-    # Tiny state weights and a 1 V supply: the stabilizer needs about 1.5 V (its peak with 4 V through the
-    # low-drop bridge of configs/paper.yaml) to hold the initial tilt, so it cannot.
+    # Tiny state weights and a 1 V supply. With the previous bundled spring (42 kN/m, s0 109.1 mm) the stabilizer
+    # needed about 1.5 V to hold the initial tilt and the band entry failed; the issue-18 spring (s0 115 mm, less
+    # preload, a smaller hold torque) holds it at 1 V. What 1 V cannot do is the speed, by hand: the DCX22S (k_t
+    # 9.5 mN m/A, R 0.95 ohm, I_0 60 mA) on 26:1 at eta 0.8 with the rolling resistance 0.01 x 90 N per wheel at
+    # the 7 in pipe (spring 60 kN/m x 20.6 mm on d = 13.4 mm, l cos(beta) = 183 mm) draws 0.17 A and turns at
+    # (1 V - 0.17 A x 0.95 ohm) / k_t = 88 rad/s, 0.085 m/s at the wheel: 15 % below 0.1 m/s (criterion 5 %).
     result = cli("simulate", paper_path, "--set", "control.lqr.Q=[0.001, 0.001, 0.001, 0.001]",
                  "--set", "control.supply_voltage=1 V", "--phi0", "-4 deg", "--psi0", "-3 deg",
                  "--velocity", "0.1 m/s", "--duration", "2 s")
     assert result.exit_code == 1, result.output
-    assert "sim.adhoc.band_entry_time" in result.stderr
+    assert "sim.adhoc.velocity_error" in result.stderr
 
 
 def test_open_loop_falls_over(cli, paper_path):

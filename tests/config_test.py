@@ -23,7 +23,7 @@ def test_paper_values_are_si(paper_config):
     assert cfg.pipe.radius_max == pytest.approx(11 * INCH)
     assert cfg.pipe.radius == pytest.approx(7 * INCH)
     assert cfg.pipe.friction_coefficient == pytest.approx(0.8)
-    assert cfg.pins.diameter == pytest.approx(0.2 * INCH)
+    assert cfg.pins.diameter == pytest.approx(0.25 * INCH)  # 1/4 in (issue 18; the paper: 0.2 in)
     assert cfg.pins.length == pytest.approx(0.9 * INCH)
 
 
