@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -25,8 +26,15 @@ def run(tmp_path_factory):
     patch.undo()
 
 
+#: The spring of the bundled design before issue 18 (42 kN/m, s0 = sqrt(a^2 + t^2), the 6 mm wire its sizing chose at
+#: index 6): the eigenvalues below (docs/model.md) are that design's; the bundled 60 kN/m spring with s0 = 115 mm
+#: has other ones.
+PREVIOUS_SPRING = ("--set", "spring.stiffness=42 kN/m", "--set", f"spring.free_length={math.hypot(0.103, 0.036)} m",
+                   "--set", "spring.design.wire_diameter=6 mm", "--set", "spring.design.spring_index=6")
+
+
 def test_json_keys_and_paper_instability(run):
-    result = run("--json", "--set", "dynamics.lateral_friction=true")  # configs/paper.yaml has it off
+    result = run("--json", "--set", "dynamics.lateral_friction=true", *PREVIOUS_SPRING)  # paper.yaml has it off
     assert result.exit_code == 0, result.output
     doc = json.loads(result.stdout)
     for key in ("A2", "B2", "C2", "controllable", "controllability_rank", "observability_rank",
@@ -62,7 +70,7 @@ def test_friction_off_reports_the_frictionless_A2(run):
 
 
 def test_text_and_latex_output(run):
-    text = run("--set", "dynamics.lateral_friction=true")  # configs/paper.yaml has it off
+    text = run("--set", "dynamics.lateral_friction=true", *PREVIOUS_SPRING)  # configs/paper.yaml has it off
     assert text.exit_code == 0 and "Lagrangian L = T - V" in text.stdout and "A2 =" in text.stdout
     assert "open-loop eigenvalues of A2 with the lateral wheel friction" in text.stdout
     assert "open-loop eigenvalues of A2 without the lateral friction" in text.stdout

@@ -270,13 +270,18 @@ def test_paper_scenarios_run_at_both_supplies(paper_loop, paper_runs):
                                                                         r.scenario.velocity, r.scenario.drag)
     assert {"exp-1-eod", "exp-3-eod", "exp-4-eod"} <= set(names)
     assert any(n.startswith("sim-") and n.endswith("-eod") for n in names)
-    # exp-2 is the one documented discrepancy of the paper's runs: the model predicts the robot falls (see the next
-    # test). The issue-12 scenarios left ungated state why in their source (docs/control.md) and do fail.
+    # exp-2 was the one documented discrepancy of the paper's runs: with the previous bundled design the model
+    # predicted the robot falls (see test_iteration_2_tilt_needs_more_torque_than_the_motors_have). With the
+    # issue-18 design (60 kN/m, s0 115 mm, M/T speed, nonlinear feedforward) it recovers, as the paper's robot did,
+    # and the independent MuJoCo engine agrees (tests/cosim_test.py::test_experiment_2_what_mujoco_shows); it stays
+    # ungated in configs/paper.yaml. The issue-12 scenarios left ungated state why in their source
+    # (docs/control.md) and do fail.
     ungated = [r.scenario.name for r in results if not r.scenario.gate]
     assert ungated == ["exp-2", "turbulence", "psi-kick-yaw-error", "radius-min", "exp-4-step"]
-    for name in ungated:
+    assert names["exp-2"].passed
+    for name in ungated[1:]:
         assert not names[name].passed, name
-        assert name == "exp-2" or "NOT GATED" in names[name].scenario.source
+        assert "NOT GATED" in names[name].scenario.source
     # the frictionless, quasi-static plant: the fixed-step RK4, one 5 ms step per sample (tests/sim_fixed_step_test.py)
     assert integrator["method"] == "RK4" and integrator["method_requested"] == "auto"
     assert integrator["fixed_step_s"] == config.simulation.fixed_step == 5e-3
