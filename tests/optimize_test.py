@@ -33,10 +33,10 @@ def _k_required_by_virtual_work() -> float:
     spring's torque from virtual work, F_spring ds/dbeta (a central difference of the spring length), not from the
     model's moment arm d = a t sin(beta) / s.
 
-    r_O = 50 mm, l = 210 mm, R_w = 25 mm, a = 103 mm, t = 36 mm, no anchor offsets, s0 = sqrt(a^2 + t^2) (the
-    default free length), m = 2 kg, mu_s = 0.8; beta = asin((H - r_O - R_w) / l); the top wheel must press
-    N_req = f_s / mu_s + m g (paper eq 17, Fig. 8a), its lever l cos(beta), traction's lever H - r_O
-    (docs/spring.md section 6); K_required = max over 4.5-11 in of the torque / ((s - s0) |ds/dbeta|).
+    r_O = 50 mm, l = 210 mm, R_w = 25 mm, a = 103 mm, t = 36 mm, no anchor offsets, s0 = 115 mm (configs/paper.yaml
+    since issue 18; the default sqrt(a^2 + t^2) before), m = 2 kg, mu_s = 0.8; beta = asin((H - r_O - R_w) / l);
+    the top wheel must press N_req = f_s / mu_s + m g (paper eq 17, Fig. 8a), its lever l cos(beta), traction's lever
+    H - r_O     (docs/spring.md section 6); K_required = max over 4.5-11 in of the torque / ((s - s0) |ds/dbeta|).
     """
     import numpy as np
 
@@ -51,13 +51,14 @@ def _k_required_by_virtual_work() -> float:
     ds_dbeta = np.abs((length(beta + h) - length(beta - h)) / (2 * h))
     n_req = f_s / mu + mass * 9.80665
     torque = n_req * arm * np.cos(beta) + f_s * (radius - r_o)
-    return float(np.max(torque / ((length(beta) - math.hypot(a, t)) * ds_dbeta)))
+    return float(np.max(torque / ((length(beta) - 0.115) * ds_dbeta)))
 
 
 def test_minimize_stiffness_lands_on_k_required(cli, tmp_path):
     # Minimizing K subject to the rolling margin alone: the optimum is the smallest K whose press makes the top
-    # wheel roll at every radius, i.e. K_required = max_H G(H) (paper eq 16): 40.57 kN/m by the hand calculation
-    # below (virtual work), and the spring step's own maximum of F_required / (s - s0), not a search.
+    # wheel roll at every radius, i.e. K_required = max_H G(H) (paper eq 16): 52.69 kN/m at 11 in by the hand
+    # calculation below (virtual work; 40.57 kN/m at 4.5 in with the pre-issue-18 s0 = 109.1 mm), and the spring
+    # step's own maximum of F_required / (s - s0), not a search.
     fixed = {"robot.traction_per_wheel": "6 N"}
     spec = _spec(tmp_path, {
         "set": fixed,
@@ -112,7 +113,8 @@ def test_outputs_and_optimized_design_file(cli, tmp_path):
 
 
 def test_infeasible_spec_exits_1_naming_the_binding_constraint(cli, tmp_path):
-    # A 3 kg robot needs K_required ~ 55 kN/m (inpipe spring --set robot.mass='3 kg'); allowing at most 30 kN/m
+    # A 3 kg robot needs K_required ~ 62 kN/m (by hand at 11 in with s0 = 115 mm: N_req = 7.5 N + 29.4 N, 1.78 +
+    # 1.38 N m over d (s - s0) = 30.94 mm x 1.65 mm); allowing at most 30 kN/m
     # leaves the stiffness and rolling margins failing at every candidate.
     spec = _spec(tmp_path, {
         "set": {"robot.mass": "3 kg"},
@@ -193,8 +195,10 @@ def test_inpipe_design_passes_on_optimized_yaml(tmp_path, monkeypatch):
     from inpipe_design.cli.main import app
 
     runner = CliRunner()
-    # The smallest anchor pin that passes (the paper's 0.2 in pin has a bending ratio of 1.07): the optimum
-    # changes no input of the dynamics, so the steps after the spring can come from the step cache.
+    # The smallest anchor pin that passes: by hand the bending edge 32 (F L / 4) / (pi d^3) = S_y with the 60 kN/m
+    # spring's F = 1411.7 N, L = 0.9 in, S_y = 585 MPa is d = 5.20 mm, between the paper's 0.2 in (5.08 mm, which
+    # fails now) and the bundled 1/4 in. The optimum changes no input of the dynamics, so the steps after the
+    # spring can come from the step cache.
     spec = _spec(tmp_path, {
         "variables": {"pins.diameter": {"low": "0.1 in", "high": "0.3 in"}},
         "objective": {"minimize": "spring.pins.diameter_m"},
@@ -204,7 +208,10 @@ def test_inpipe_design_passes_on_optimized_yaml(tmp_path, monkeypatch):
     result = runner.invoke(app, ["optimize", str(spec), "--out", "out"])
     assert result.exit_code == 0, result.stdout + result.stderr
     pin = load_config(tmp_path / "out" / "optimized.yaml").pins.diameter
-    assert pin < 0.2 * 0.0254  # smaller than the paper's pin, whose bending margin is not tight
+    edge = (8 * 1411.7 * 0.9 * 0.0254 / (math.pi * 585e6)) ** (1 / 3)
+    assert edge == pytest.approx(5.20e-3, rel=2e-3)
+    assert pin < 0.25 * 0.0254  # smaller than the bundled pin, whose bending margin (1.82) is not tight
+    assert pin == pytest.approx(edge, rel=0.01)
     design = runner.invoke(app, ["design", "out/optimized.yaml", "--out", "design", "-q"])
     assert design.exit_code == 0, design.stdout + design.stderr
 

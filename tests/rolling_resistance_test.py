@@ -11,14 +11,15 @@ import pytest
 from inpipe_design.pipeline.design import run_until
 
 A, T, R_O, L_ARM, R_W = 0.103, 0.036, 0.05, 0.21, 0.025  # paper a, t; assumed arm (configs/paper.yaml)
+K, S0 = 60000.0, 0.115  # the bundled spring since issue 18 (before: 42 kN/m, s0 = sqrt(a^2 + t^2))
 
 
-def _hand_press_terms(radius, stiffness):
+def _hand_press_terms(radius, stiffness, free_length=S0):
     """A = K (s - s0) d / (l cos b), B = (l sin b + R_w) / (l cos b): the arm's moments about its hinge."""
     beta = math.asin((radius - R_O - R_W) / L_ARM)
     s = math.sqrt(A * A + T * T + 2 * A * T * math.cos(beta))
     d = A * T * math.sin(beta) / s
-    press = stiffness * (s - math.hypot(A, T)) * d / (L_ARM * math.cos(beta))
+    press = stiffness * (s - free_length) * d / (L_ARM * math.cos(beta))
     return press, (L_ARM * math.sin(beta) + R_W) / (L_ARM * math.cos(beta))
 
 
@@ -26,7 +27,8 @@ def test_sizing_traction_and_rolling_resistance_by_hand(paper_config):
     done = run_until(paper_config, "spring")
     spring, drag = done["spring"].summary, done["drag"].summary
     h = spring["sizing_pipe_radius_m"]
-    press, drop = _hand_press_terms(h, 42000.0)
+    assert (paper_config.spring.stiffness, paper_config.spring.free_length) == pytest.approx((K, S0))
+    press, drop = _hand_press_terms(h, K)
     load = drag["drag_force_N"]  # horizontal pipe, opposing flow: L = F_d
     f_s = (load / 3 + 0.01 * press) / (1 + 0.01 * drop)  # 3 f = L + c_rr 3 (A - B f)
     assert spring["traction_per_wheel_N"] == pytest.approx(f_s, rel=1e-9)
@@ -34,10 +36,15 @@ def test_sizing_traction_and_rolling_resistance_by_hand(paper_config):
     assert spring["rolling_resistance_N"] == pytest.approx(0.01 * (press - drop * f_s), rel=1e-9)
     # The sizing radius is where the hand traction is largest over the range (within the curve's grid step).
     radii = np.linspace(4.5 * 0.0254, 11 * 0.0254, 4001)
-    traction = [(load / 3 + 0.01 * p) / (1 + 0.01 * b) for p, b in (_hand_press_terms(r, 42000.0) for r in radii)]
+    traction = [(load / 3 + 0.01 * p) / (1 + 0.01 * b) for p, b in (_hand_press_terms(r, K) for r in radii)]
     assert spring["traction_per_wheel_N"] == pytest.approx(max(traction), rel=1e-5)
-    # The real press is far above the minimum press the old estimate used (the review's 0.43 N vs about 5 N).
-    assert 3 * spring["rolling_resistance_N"] > 10 * drag["rolling_resistance_estimate_N"]
+    # The real press is far above the minimum press the old estimate used (the review's 0.43 N vs about 5 N with
+    # the pre-issue-18 spring; 3.98 N, 9.3 times, with the 60 kN/m spring and s0 = 115 mm). By hand the estimate
+    # is c_rr (3 f0 / mu_s + m g), f0 = (F_d + c_rr m g) / (3 (1 - c_rr / mu_s)) (the drag step's first estimate).
+    weight = paper_config.robot.mass * 9.80665
+    f0 = (load + 0.01 * weight) / (3 * (1 - 0.01 / 0.8))
+    assert drag["rolling_resistance_estimate_N"] == pytest.approx(0.01 * (3 * f0 / 0.8 + weight), rel=1e-9)
+    assert 3 * spring["rolling_resistance_N"] > 9 * drag["rolling_resistance_estimate_N"]
 
 
 def test_without_rolling_resistance_the_traction_is_the_papers_drag_over_three(paper_config):
