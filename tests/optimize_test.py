@@ -177,9 +177,11 @@ def test_fixed_wire_diameter_is_checked(cli):
     thin = _json(cli("spring", "--json", "--set", "spring.design.wire_diameter=5 mm"))
     assert thin["spring_design"]["wire_diameter_m"] == pytest.approx(0.005)
     shear = next(m for m in thin["margins"] if m["name"] == "spring.design.shear_stress")
-    # Hand check: tau = K_W 8 F D / (pi d^3), C = 6, K_W = (4C - 1)/(4C - 4) + 0.615/C = 1.2525.
-    c, d, force = 6.0, 0.005, thin["peak_spring_force_N"]
+    # Hand check: tau = K_W 8 F D / (pi d^3), C = 5.6 (the bundled index since issue 18; 6 before), K_W = (4C - 1)/
+    # (4C - 4) + 0.615/C = 1.2729.
+    c, d, force = 5.6, 0.005, thin["peak_spring_force_N"]
     k_w = (4 * c - 1) / (4 * c - 4) + 0.615 / c
+    assert k_w == pytest.approx(1.2729, abs=1e-4)
     assert shear["value"] == pytest.approx(k_w * 8 * force * c * d / (math.pi * d**3), rel=1e-9)
     assert not shear["passed"] and "spring.design.wire_diameter = 5 mm" in shear["cause"]
     result = cli("spring", "--set", "spring.design.wire_diameter=9 mm")

@@ -327,8 +327,12 @@ def test_lateral_friction_holds_the_tilt_of_the_paper_scenarios(friction_loop):
 def test_iteration_2_tilt_needs_more_torque_than_the_motors_have():
     # Hand check of why exp-2 (-14, -11 deg) fails with the paper's L298N drivers in the frictionless model: holding
     # x2 = (phi0, 0, psi0, 0) statically needs B2 tau = -A2 x2; the least-norm wheel torques exceed the stall
-    # n eta k_t (V_s - V_0) / R_a through the L298's drop.
-    config, done, setup = _loop(["motor.driver=st_l298n", "dynamics.lateral_friction=false"])
+    # n eta k_t (V_s - V_0) / R_a through the L298's drop. The paper's spring too (42 kN/m, s0 = sqrt(a^2 + t^2), the
+    # bundled one before issue 18): the issue-18 spring (60 kN/m, s0 115 mm) has a smaller negative tilt stiffness
+    # (largest eigenvalue of A2 22.9 against 26.4 1/s), so its static hold needs less torque.
+    config, done, setup = _loop(["motor.driver=st_l298n", "dynamics.lateral_friction=false",
+                                 "spring.stiffness=42 kN/m", f"spring.free_length={math.hypot(0.103, 0.036)} m",
+                                 "spring.design.wire_diameter=6 mm", "spring.design.spring_index=6"])
     A2, B2 = done["dynamics"].payload.A2, done["dynamics"].payload.B2
     x2 = np.radians([-14.0, 0.0, -11.0, 0.0])
     tau = np.linalg.lstsq(B2[[1, 3]], -(A2 @ x2)[[1, 3]], rcond=None)[0]
