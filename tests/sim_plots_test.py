@@ -23,8 +23,14 @@ KINDS = ("velocity", "phi", "psi", "body_rates", "voltages")
 
 
 #: exp-2 tilted further, to (-20, -14) deg: it falls and leaves the model (with the bundled low-drop drivers the
-#: paper's (-14, -11) deg recovers in this model, but its wheels slip, docs/control.md).
-STEEPER_EXP_2 = ("scenarios.4.phi0=-20 deg", "scenarios.4.psi0=-14 deg")
+#: paper's (-14, -11) deg recovers in this model, but its wheels slip, docs/control.md). These tests are about how
+#: a lost run is cut and drawn, so they keep the bundled design of before issue 18, where that run is lost: its
+#: spring (42 kN/m, s0 = sqrt(a^2 + t^2), the 6 mm wire its sizing chose at index 6), the eq-25 encoder speed and
+#: the linear feedforward. The issue-18 design (60 kN/m, s0 115 mm, M/T, nonlinear) recovers from a larger region.
+STEEPER_EXP_2 = ("scenarios.4.phi0=-20 deg", "scenarios.4.psi0=-14 deg",
+                 "spring.stiffness=42 kN/m", f"spring.free_length={math.hypot(0.103, 0.036)} m",
+                 "spring.design.wire_diameter=6 mm", "spring.design.spring_index=6", "pins.diameter=0.2 in",
+                 "sensors.encoder.speed_method=last_period", "control.trajectory.tilt_feedforward=linear")
 
 
 @pytest.fixture(scope="module")
