@@ -1,10 +1,10 @@
 """``inpipe design``: the whole chain into one report folder; exit codes, atomic writing, step cache.
 
 Expected values: the paper's design passes every margin (the paper built and ran it); a 10 kN/m
-spring is far below the 42 kN/m of the paper's design range and must fail ``spring.stiffness``
-(issue 6); the margins a report must hold are the ones each step gives on its own (``run_until``,
-an independent path through the registry); which steps a changed key must recompute follows from
-the steps' declared inputs (``config_keys``/``needs``).
+spring is far below the 42 kN/m of the paper's design range (K_required 54.6 kN/m with the bundled
+s0 = 115 mm of issue 18) and must fail ``spring.stiffness`` (issue 6); the margins a report must hold are
+the ones each step gives on its own (``run_until``, an independent path through the registry); which steps
+a changed key must recompute follows from the steps' declared inputs (``config_keys``/``needs``).
 """
 
 from __future__ import annotations
