@@ -21,8 +21,12 @@ from inpipe_design.sim.closed_loop import RunBatch, simulate_batch
 from inpipe_design.sim.mechanics import mechanics_from_parameters
 from inpipe_design.sim.stack import stack_setups
 
-DESIGNS = ([], ["robot.mass=2.6 kg", "spring.stiffness=60 kN/m"],
-           ["pipe.radius=6 in", "robot.wheel_radius=22 mm", "control.lqr.Q=[200.0, 1.0, 200.0, 1.0]"])
+# Issue 18 made the bundled spring 60 kN/m with s0 = 115 mm: the heavier robot's springs are now 70 kN/m (stiffer than
+# the bundled), and the 22 mm wheels keep the paper's s0 = sqrt(a^2 + t^2) = 109.1 mm (with 115 mm the spring would
+# be slack in the 11 in pipe: beta = asin((H - r_O - R_w) / l) = 81.0 deg, s = 114.3 mm).
+DESIGNS = ([], ["robot.mass=2.6 kg", "spring.stiffness=70 kN/m"],
+           ["pipe.radius=6 in", "robot.wheel_radius=22 mm", "control.lqr.Q=[200.0, 1.0, 200.0, 1.0]",
+            "spring.free_length=109.11 mm"])
 COUNTS = [2, 1, 2]
 
 
