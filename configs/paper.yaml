@@ -144,7 +144,7 @@ scenarios:
   # in about 0.8 s, but the wheels would need 2.8 times the friction mu_s N (slip ratio). It stays in the design,
   # simulated and reported, with `gate: false` until the assumed parameters behind A2 are measured (docs/control.md).
   - {name: exp-2, drag: none, phi0: "-14 deg", psi0: "-11 deg", velocity: "0.2 m/s", duration: "10 s", gate: false,
-     source: "paper section V.A.2, Fig. 15, iteration 2: (-14, -11) deg, 0.2 m/s; not reproduced by this model (not gated)"}
+     source: "paper section V.A.2, Fig. 15, iteration 2: (-14, -11) deg, 0.2 m/s; recovered by this model since issue 18 (not gated)"}
   - {name: exp-3, drag: none, phi0: "-9 deg", psi0: "5 deg", velocity: "0.3 m/s", duration: "10 s",
      source: "paper section V.A.2, Fig. 15, iteration 3: (-9, +5) deg, 0.3 m/s"}
   - {name: exp-4, drag: none, phi0: "-9 deg", psi0: "-6 deg", velocity: "0.35 m/s", duration: "10 s",

@@ -1,4 +1,4 @@
-# A 3 kg variant of the paper robot fails the spring stiffness and rolling margins (K_required 54.9 kN/m > 42 kN/m),
+# A 3 kg variant of the paper robot fails the spring stiffness and rolling margins (K_required 68.8 kN/m > 60 kN/m),
 # and a stiffer spring then fails the coil and pin stresses. Search the body anchor offset, free length, rate and
 # the spring wire (a discrete choice: spring.design.wire_diameter) for the lowest peak spring force that passes
 # every margin. Mixed problem: differential evolution (one batch per generation), then SLSQP on the continuous
