@@ -138,7 +138,7 @@ def test_json_document(cli, tmp_path, paper_path):
     assert entry["design"] == "paper-robot" and entry["error"] is None
     spring_names = [m.name for m in steps_alone(paper_path)["spring"].margins]
     assert [m["name"] for m in entry["margins"] if m["step"] == "spring"] == spring_names
-    assert {m["step"] for m in entry["margins"]} <= set(registry.STEP_ORDER)
+    assert {m["step"] for m in entry["margins"]} <= {spec.name for spec in registry.all_steps()}
     assert "spring.stiffness" in entry["failed_margins"]
     assert "paper-robot:spring.stiffness" in document["failed_margins"]
 

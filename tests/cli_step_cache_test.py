@@ -20,8 +20,10 @@ from inpipe_design.pipeline import design as registry
 from inpipe_design.pipeline.cache import StepCache
 from inpipe_design.pipeline.run import run_design
 
-# One short scenario keeps the simulate step to a fraction of a second.
-SHORT = ["scenarios=[{name: short, phi0: 2 deg, psi0: -1 deg, velocity: 0.1 m/s, duration: 0.3 s}]"]
+# One short scenario keeps the simulate step to a fraction of a second; the region map (no command here reads it)
+# stays out of the design run.
+SHORT = ["scenarios=[{name: short, phi0: 2 deg, psi0: -1 deg, velocity: 0.1 m/s, duration: 0.3 s}]",
+         "region.in_design=false"]
 SET = [arg for override in SHORT for arg in ("--set", override)]
 COMMANDS = ["spring", "drag", "motor", "battery", "pid", "lqr", "derive", "simulate"]
 

@@ -12,22 +12,33 @@ from pathlib import Path
 from inpipe_design.config import load_config
 from inpipe_design.pipeline import design as registry
 
-__all__ = ["steps_alone", "shared_cache_folder"]
+__all__ = ["steps_alone", "shared_cache_folder", "chain_steps", "NO_REGION"]
+
+#: The override that leaves the region map out of a whole-chain run (``region.in_design``, default true since issue
+#: 18): for machinery tests whose overrides would otherwise pay a fresh map (about 20 s) they do not look at.
+NO_REGION = "region.in_design=false"
 
 _ALONE: dict[tuple, dict] = {}
 
 
+def chain_steps(path: Path, overrides: tuple[str, ...] = ()) -> list[str]:
+    """The steps a whole-chain run (``inpipe design``/``check`` without ``steps``) of the design runs, in order."""
+    config = load_config(path, list(overrides))
+    return [spec.name for spec in registry.all_steps() if spec.enabled(config)]
+
+
 def steps_alone(path: Path, overrides: tuple[str, ...] = ()) -> dict:
-    """Every registered step's result for the design at ``path`` (with ``overrides``), by step name."""
+    """Every step's result of the whole chain (:func:`chain_steps`) of the design at ``path`` with ``overrides``."""
     # the file's content is part of the key: a design file edited during the session is not served stale
-    key = (str(path), hashlib.sha256(Path(path).read_bytes()).hexdigest(), overrides, tuple(registry.STEP_ORDER))
+    chain = chain_steps(path, overrides)
+    key = (str(path), hashlib.sha256(Path(path).read_bytes()).hexdigest(), overrides, tuple(chain))
     if key not in _ALONE:
         config = load_config(path, list(overrides))
         done: dict = {}
-        for name in reversed(registry.STEP_ORDER):  # the last steps first: their runs cover the upstream ones
+        for name in reversed(chain):  # the last steps first: their runs cover the upstream ones
             if name not in done:
                 done.update(registry.run_until(config, name))
-        _ALONE[key] = {name: done[name] for name in registry.STEP_ORDER}
+        _ALONE[key] = {name: done[name] for name in chain}
     return _ALONE[key]
 
 

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from design_support import shared_cache_folder, steps_alone
+from design_support import chain_steps, shared_cache_folder, steps_alone
 from pydantic import BaseModel
 
 from inpipe_design.config import config_hash, load_config
@@ -116,13 +116,14 @@ def test_paper_design_passes_end_to_end(cli, shared_cache, tmp_path, paper_path)
     assert document["failed_margins"] == expected
     assert document["design"] == "paper-robot"
     assert document["config_hash"] == config_hash(load_config(paper_path, [FRICTIONLESS]))
-    assert document["step_order"] == registry.STEP_ORDER
+    # the default chain and, since issue 18, the region map after it (region.in_design)
+    assert document["step_order"] == chain_steps(paper_path, (FRICTIONLESS,)) == [*registry.STEP_ORDER, "region"]
     # every table and figure of every step is in the folder, as each step names it
     for name, alone in steps_alone(paper_path).items():
         for file_name in [*alone.tables, *alone.figures]:
             assert (out / file_name).is_file() or (out / f"{name}_{file_name}").is_file(), file_name
     # progress: one line per step on stderr
-    for name in registry.STEP_ORDER:
+    for name in document["step_order"]:
         assert name in result.stderr
 
 
@@ -181,12 +182,12 @@ def test_results_json_holds_every_margin_in_si(cli, shared_cache, tmp_path, pape
     assert len(expected) >= 2
     for margin in document["margins"]:
         assert set(margin) == MARGIN_KEYS
-        assert margin["step"] in registry.STEP_ORDER
+        assert margin["step"] in chain_steps(paper_path)
     # SI: the spring step's radius range is the paper's 4.5 in .. 11 in in metres
     spring = document["results"]["spring"]
     assert spring["pipe_radius_min_m"] == pytest.approx(4.5 * 0.0254)
     assert spring["pipe_radius_max_m"] == pytest.approx(11 * 0.0254)
-    assert {p["name"] for p in document["pipeline"]} == set(registry.STEP_ORDER)
+    assert {p["name"] for p in document["pipeline"]} == set(chain_steps(paper_path))
     assert sorted(document["files"]) == sorted(p.name for p in out.iterdir())
 
 
@@ -404,6 +405,7 @@ def _synthetic_chain(monkeypatch) -> dict[str, int]:
         registry.StepSpec("pipe_area", pipe_area, config_keys=("pipe",)),
         registry.StepSpec("spring_rate", spring_rate, needs=("pipe_area",), config_keys=("spring",)),
     ])
+    monkeypatch.setattr(registry, "EXTRA_STEPS", [])  # the synthetic chain is the whole registry (no region map)
     return calls
 
 
@@ -457,6 +459,7 @@ def test_step_with_unpicklable_payload_is_rerun_when_a_downstream_step_needs_it(
         registry.StepSpec("upstream", upstream, config_keys=("pipe",)),
         registry.StepSpec("downstream", downstream, needs=("upstream",), config_keys=("spring",)),
     ])
+    monkeypatch.setattr(registry, "EXTRA_STEPS", [])
     cache = StepCache(tmp_path / "steps")
     first = run_design(load_config(paper_path), cache=cache)
     assert not first.records["upstream"].payload_cached

@@ -7,8 +7,9 @@ so a new margin needs a new entry of :data:`CASES` (one line).
 
 A case lists ``--set`` overrides and the exact set of normalised margins that then fail; every other margin of the
 steps that ran must pass. A set of more than one name is a coupling of the physics (or of a shared limit key), and
-the case says why. Non-simulation cases run every step but the simulation; simulation cases run the chain with one
-short scenario (:data:`SCENARIO`) instead of the design's eleven. The step cache (``cache=True``: INPIPE_CACHE_DIR)
+the case says why. Non-simulation cases run every step but the simulation; simulation cases run the chain (without
+the region map) with one short scenario (:data:`SCENARIO`) instead of the design's; the region case runs the map
+alone. The step cache (``cache=True``: INPIPE_CACHE_DIR)
 shares the unchanged upstream steps between cases. docs/control.md, "Every gated margin and what makes it
 fail", is the same table in words.
 
@@ -29,9 +30,13 @@ from pathlib import Path
 import pytest
 
 from inpipe_design.api import run_design
+from inpipe_design.pipeline.design import STEP_ORDER
 
 PAPER_YAML = Path(__file__).resolve().parents[1] / "configs" / "paper.yaml"
 NON_SIM_STEPS = ("drag", "spring", "battery", "motor", "pid", "dynamics", "lqr")
+#: The simulation cases run the chain without the region map: their criteria overrides (a 0.5 deg/s body rate, a
+#: 0.3 s band entry) would fail the map's points too, and the map's own case below runs it alone.
+SIM_STEPS = tuple(STEP_ORDER)
 
 #: The one scenario of the simulation cases: exp-1's tilt (-4, -3) deg at 0.1 m/s, dry pipe, 3 s instead of 10 s
 #: (band entry 0.5 s, velocity settled at 1.4 s, body rates judged after the 2 s transient).
@@ -180,6 +185,11 @@ CASES: dict[str, Case] = {
                                              'velocity: "0.2 m/s", duration: "4 s", inclination: "90 deg", '
                                              'disturbance: {kind: flow_step, speed: "0.9 m/s", start: "0.5 s"}}]'),
                                    sim=True),
+    # --- region of attraction (issue 18) ---
+    # the bundled design's map (docs/control.md): the nearest unrecovered grid point is at 19.53 deg; asking the
+    # design to recover from 20 deg fails the gate and nothing else (the map runs alone: steps=("region",))
+    "region_min_unrecovered_tilt": case("region.min_unrecovered_tilt", "criteria.min_recoverable_tilt=20 deg",
+                                        steps=("region",)),
 }
 
 #: Gated margins for which no design change that fails them is known; each is an xfail with the reason, so the gap
@@ -217,7 +227,7 @@ def test_coupled_cases_say_why():
 @pytest.mark.parametrize("key", list(CASES))
 def test_the_case_fails_exactly_its_margins(key):
     c = CASES[key]
-    failing, names = _failing(c.overrides, c.steps or (None if c.sim else NON_SIM_STEPS))
+    failing, names = _failing(c.overrides, c.steps or (SIM_STEPS if c.sim else NON_SIM_STEPS))
     assert c.fails <= names, f"{key}: margins not produced: {c.fails - names}"
     assert failing == c.fails, f"{key}: failed {sorted(failing)}, expected {sorted(c.fails)}"
 

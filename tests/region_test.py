@@ -213,13 +213,14 @@ def test_bad_region_config_exits_2_naming_the_key(cli, override, key):
     assert len(result.stderr.strip().splitlines()) == 1
 
 
-def test_the_whole_chain_runs_the_map_only_when_region_in_design_is_true():
+def test_the_whole_chain_runs_the_map_after_simulate_unless_region_in_design_is_false():
     from inpipe_design.config import load_config
     from inpipe_design.pipeline.design import all_steps, step_spec
 
     config = load_config(None)
-    assert config.region.in_design is False
+    assert config.region.in_design is True  # issue 18: "after simulate, in inpipe design"
     whole_chain = [spec.name for spec in all_steps() if spec.enabled(config)]
-    assert "region" not in whole_chain and "simulate" in whole_chain
-    switched_on = config.model_copy(update={"region": config.region.model_copy(update={"in_design": True})})
-    assert step_spec("region").enabled(switched_on)
+    assert whole_chain.index("region") == whole_chain.index("simulate") + 1
+    switched_off = config.model_copy(update={"region": config.region.model_copy(update={"in_design": False})})
+    assert not step_spec("region").enabled(switched_off)
+    assert "region" not in [spec.name for spec in all_steps() if spec.enabled(switched_off)]

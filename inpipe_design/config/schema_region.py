@@ -33,9 +33,9 @@ class Region(Section):
     ends included when the range is a whole number of steps), one batched simulation per velocity.
     """
 
-    in_design: bool = Field(default=False, description="true: 'inpipe design' runs the map and gates "
-                            "region.min_unrecovered_tilt; false (default while the bundled design fails the gate, "
-                            "docs/control.md): only 'inpipe region' and steps=['region'] run it")
+    in_design: bool = Field(default=True, description="true (default): 'inpipe design' runs the map after "
+                            "'simulate' and gates region.min_unrecovered_tilt; false: only 'inpipe region' and "
+                            "steps=['region'] run it")
     phi_range: Qty("angle", gt=0, le=math.radians(60), doc="half-width of the phi0 grid: phi0 in +/- this") = (
         _angle(25))
     psi_range: Qty("angle", gt=0, le=math.radians(60), doc="half-width of the psi0 grid: psi0 in +/- this") = (
