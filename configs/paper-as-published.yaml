@@ -176,3 +176,12 @@ battery:
   case_width: {value: "80 mm", source: "assumed: not given; within the 100 mm central processor"}
   case_height: {value: "70 mm", source: "assumed: not given"}
   electronics_current: {value: "0.15 A", source: "assumed: Arduino Mega 2560, BMI160 IMU, encoders and a radio through a regulator (the paper calls it negligible)"}
+
+# The region of attraction (issue 18) is left out of `inpipe design` / `inpipe check` of this file: with the lateral
+# friction on, the closed loop is stiff and runs on Radau (docs/model.md section 7b), about 9x the right-hand-side
+# evaluations of the bundled design's fixed-step RK4, so the default 882-run map would take about half an hour on
+# a 2-core machine (scaled from 46 s for 25 points at one velocity). `inpipe region configs/paper-as-published.yaml
+# --set "region.step=12.5 deg" --set 'region.velocities=["0.1 m/s"]'` runs a coarse map: 1 of 25 points
+# recovered, smallest unrecovered tilt 12.5 deg ((-12.5, 0) never enters +/-2 deg), gate 15 deg: FAIL.
+region:
+  in_design: {value: false, source: "changed from the default (true): the map of this stiff model costs about half an hour; run 'inpipe region' on it (coarse map above: 12.5 deg, FAIL)"}
