@@ -226,9 +226,18 @@ def test_dask_executor_gives_the_serial_history(cli, tmp_path):
         "objective": {"minimize": "spring.peak_spring_force_N"},
         "steps": ["spring"], "verify": "none", "max_evaluations": 40,
     })
+    import os
+    import subprocess
+    import sys
+
     serial = cli("optimize", spec, "--out", tmp_path / "serial")
-    dask = cli("optimize", spec, "--out", tmp_path / "dask", "--executor", "dask", "--workers", "1")
-    assert serial.exit_code == dask.exit_code == 0, serial.stdout + dask.stdout + dask.stderr
+    # The dask run in a process of its own: a closed LocalCluster leaves threads behind in its parent (the nanny's
+    # queue feeder and process watcher), and a process with threads may not fork the simulation side by side
+    # (sim/parallel.py fork_allowed), which tests/sim_parallel_test.py checks later in this session.
+    dask = subprocess.run([sys.executable, "-m", "inpipe_design", "optimize", str(spec),
+                           "--out", str(tmp_path / "dask"), "--executor", "dask", "--workers", "1"],
+                          capture_output=True, text=True, timeout=600, env={**os.environ, "MPLBACKEND": "Agg"})
+    assert serial.exit_code == dask.returncode == 0, serial.stdout + dask.stdout + dask.stderr
     pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "serial" / "history.csv"),
                                   pd.read_csv(tmp_path / "dask" / "history.csv"))
 
