@@ -179,6 +179,51 @@ def test_small_map_matches_single_runs_of_the_same_points(small_map):
     assert len(table) == 9 and set(table["class"]) == seen
 
 
+def test_the_map_side_by_side_is_the_serial_map(small_map):
+    """Two velocities in chunks of 4 runs: 3 batches a velocity and pass, side by side on two processes where this
+    process may fork (sim/parallel.py), one after another with ``simulation.workers=1``: the same classes, the
+    events and metrics equal to round-off (a batch's numbers may differ in the last bit between processes)."""
+    from inpipe_design.config import load_config
+    from inpipe_design.pipeline.region import map_velocities, region_grid
+    from inpipe_design.pipeline.simulate import build_setup
+    from inpipe_design.sim import parallel
+
+    _, done = small_map
+    maps = {}
+    for workers in (1, 2):
+        config = load_config(None, [*TINY, "region.velocities=[\"0 m/s\", \"0.1 m/s\"]", "region.chunk=4",
+                                    f"simulation.workers={workers}"])
+        setup = build_setup(config, drag=done["drag"].payload, dynamics=done["dynamics"].payload,
+                            lqr=done["lqr"].payload, pid=done["pid"].payload, battery=done["battery"].payload)
+        calls = []
+        original = parallel.integrate_batches
+
+        def spy(*args, original=original, calls=calls, **kwargs):
+            calls.append(kwargs["workers"])
+            return original(*args, **kwargs)
+
+        import inpipe_design.pipeline.region as region_module
+
+        region_module.integrate_batches, saved = spy, region_module.integrate_batches
+        try:
+            maps[workers] = map_velocities(config, setup, config.region.velocities, *region_grid(config.region))
+        finally:
+            region_module.integrate_batches = saved
+        assert calls == ([] if workers == 1 or not parallel.fork_allowed() else [2, 2])  # screen, full runs
+    for (serial, _), (side, _) in zip(maps[1], maps[2], strict=True):
+        assert [p.point_class.name for p in serial] == [p.point_class.name for p in side]
+        for a, b in zip(serial, side, strict=True):
+            assert (a.phi0, a.psi0) == (b.phi0, b.psi0)
+            for mine, theirs in ((a.events, b.events), (a.metrics.__dict__, b.metrics.__dict__)):
+                assert set(mine) == set(theirs)
+                for key, value in mine.items():
+                    if isinstance(value, (bool, str)) or value is None:
+                        assert theirs[key] == value, key
+                    else:
+                        np.testing.assert_allclose(np.asarray(theirs[key], float), np.asarray(value, float),
+                                                   rtol=1e-12, atol=1e-12, err_msg=key)
+
+
 def run_cli(*args):
     return CliRunner().invoke(app, [str(a) for a in args])
 

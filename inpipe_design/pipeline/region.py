@@ -30,6 +30,7 @@ from inpipe_design.sim import progress as sim_progress
 from inpipe_design.sim.batch import batch_metrics
 from inpipe_design.sim.closed_loop import RunBatch, SimSetup, simulate_batch
 from inpipe_design.sim.metrics import RunMetrics
+from inpipe_design.sim.parallel import fork_allowed, integrate_batches, resolve_workers
 from inpipe_design.verify.region import (
     RECOVERED,
     REGION_CLASSES,
@@ -43,7 +44,7 @@ from inpipe_design.verify.region import (
 from inpipe_design.verify.simulate import scenario_margins
 
 __all__ = ["REGION_CONFIG_KEYS", "RegionPoint", "RegionMap", "RegionResult", "region_grid", "experiment_tilts",
-           "map_velocity", "run_region"]
+           "map_velocity", "map_velocities", "run_region"]
 
 REGION_CONFIG_KEYS = ("control", "sensors", "criteria", "simulation", "pipe", "flow", "drag", "motor", "robot",
                       "region", "scenarios")
@@ -127,61 +128,106 @@ def _voltage_limit(setup: SimSetup, supply: str) -> float:
 SCREEN_TIME = 0.5
 
 
-def _simulate_points(config: DesignConfig, setup: SimSetup, velocity: float, phi0: np.ndarray, psi0: np.ndarray,
-                     duration: float, what: str) -> list[tuple[RunMetrics, dict, bool, dict]]:
-    """(metrics, events, left the model, integrator) of each point, ``region.chunk`` runs per batch."""
+def _simulate_jobs(config: DesignConfig, setup: SimSetup,
+                   jobs: list[tuple[float, np.ndarray, np.ndarray, float, str]]) -> list[list[tuple]]:
+    """Per job (velocity [m/s], phi0, psi0 [rad], duration [s], what) the (metrics, events, left the model,
+    integrator) of each point, ``region.chunk`` runs per batch.
+
+    The batches are independent: side by side in forked processes where that is safe and ``simulation.workers``
+    allows it (``sim.parallel``: each batch integrated as in the serial loop, so the same numbers), otherwise one
+    after another.
+    """
     region, criteria = config.region, config.criteria
     limit = _voltage_limit(setup, region.supply)
-    out = []
-    for start in range(0, len(phi0), region.chunk):
-        part = slice(start, min(len(phi0), start + region.chunk))
-        batch = RunBatch.of(phi0[part], psi0[part], velocity, duration, 0.0, region.seed, region.drag == "flow",
-                            voltage_limit=limit)
-        label = f"region map at {velocity:.3g} m/s, {what}, points {start + 1}-{part.stop} of {len(phi0)}"
-        with sim_progress.stage(label, float(batch.duration)):
-            trace = simulate_batch(setup, batch)
+    items: list[tuple[int, RunBatch, str]] = []
+    for j, (velocity, phi0, psi0, duration, what) in enumerate(jobs):
+        for start in range(0, len(phi0), region.chunk):
+            part = slice(start, min(len(phi0), start + region.chunk))
+            batch = RunBatch.of(phi0[part], psi0[part], velocity, duration, 0.0, region.seed, region.drag == "flow",
+                                voltage_limit=limit)
+            items.append((j, batch, f"region map at {velocity:.3g} m/s, {what}, points {start + 1}-{part.stop} of "
+                                    f"{len(phi0)}"))
+    workers = resolve_workers(config.simulation.workers, len(items))
+    if workers <= 1 or len(items) <= 1 or not fork_allowed():
+        traces = []
+        for _, batch, label in items:
+            with sim_progress.stage(label, float(batch.duration)):
+                traces.append(simulate_batch(setup, batch))
+    else:
+        costs = [float(batch.duration) * batch.size for _, batch, _ in items]
+        done = [0.0]
+
+        def finished(index: int) -> None:
+            done[0] += costs[index]
+            sim_progress.advance(done[0])
+
+        label = (f"region map, {', '.join(sorted({what for *_, what in jobs}))}: {len(items)} batches on {workers} "
+                 "processes (progress in run-seconds)")
+        traces = integrate_batches([(setup, batch) for _, batch, _ in items], simulate_batch, workers=workers,
+                                   costs=costs, on_done=finished,
+                                   while_running=lambda: sim_progress.stage(label, sum(costs)))
+        for trace in traces:
+            if isinstance(trace, BaseException):
+                raise trace
+    out: list[list[tuple]] = [[] for _ in jobs]
+    for (j, batch, _), trace in zip(items, traces, strict=True):
         metrics = batch_metrics(setup, batch, trace, band=criteria.attitude_band, velocity_band=criteria.velocity_band,
                                 friction_coefficient=config.pipe.friction_coefficient,
                                 transient_time=criteria.transient_time)
         for b, m in enumerate(metrics):
             events = run_events(trace.t, trace.normal_force[:, b], trace.voltage[:, b], limit, trace.q[:, b, 1],
                                 trace.q[:, b, 2], float(trace.lost_time[b]))
-            out.append((m, events, bool(math.isfinite(trace.lost_time[b])), trace.integrator))
+            out[j].append((m, events, bool(math.isfinite(trace.lost_time[b])), trace.integrator))
     return out
+
+
+def map_velocities(config: DesignConfig, setup: SimSetup, velocities, phi0: np.ndarray, psi0: np.ndarray, *,
+                   screen: bool = True) -> list[tuple[list[RegionPoint], dict]]:
+    """Simulate and classify the grid points (phi0, psi0) [rad] at each of ``velocities`` [m/s].
+
+    With ``screen`` every point first runs :data:`SCREEN_TIME`; those that left the model are classified from that
+    run, the others are simulated for ``region.duration`` (``screen=False``: every point runs the full duration).
+    Each pass runs the batches of every velocity together (side by side where allowed, :func:`_simulate_jobs`).
+    Returns per velocity its points and the integrator's description.
+    """
+    region, criteria = config.region, config.criteria
+    driver = motor_driver(config)
+    velocities = [float(v) for v in velocities]
+    n = len(phi0)
+    runs: list[list[tuple | None]] = [[None] * n for _ in velocities]
+    todo = [np.arange(n) for _ in velocities]
+    if screen and SCREEN_TIME < region.duration:
+        first = _simulate_jobs(config, setup, [(v, phi0, psi0, SCREEN_TIME, "screen") for v in velocities])
+        for k, screened in enumerate(first):
+            for i, run in enumerate(screened):
+                if run[2]:
+                    runs[k][i] = run
+            todo[k] = np.array([i for i in range(n) if runs[k][i] is None], int)
+    pending = [k for k in range(len(velocities)) if todo[k].size]
+    full = _simulate_jobs(config, setup, [(velocities[k], phi0[todo[k]], psi0[todo[k]], region.duration, "full runs")
+                                          for k in pending])
+    for k, finished in zip(pending, full, strict=True):
+        for i, run in zip(todo[k], finished, strict=True):
+            runs[k][i] = run
+    maps = []
+    for k in range(len(velocities)):
+        points: list[RegionPoint] = []
+        for i, (m, events, _, _) in enumerate(runs[k]):
+            margins = scenario_margins("region", m, criteria, driver_current_limit=driver["max_continuous_current"],
+                                       driver_name=driver.name,
+                                       driver_peak_current_limit=driver.get("peak_current_repetitive"))
+            cls = classify_point(events, m.band_entry_time_s, m.left_model_at_s, m.max_slip_ratio,
+                                 criteria.max_slip_ratio, margins, duration=region.duration,
+                                 band_deg=math.degrees(criteria.attitude_band))
+            points.append(RegionPoint(float(phi0[i]), float(psi0[i]), cls, m, events))
+        maps.append((points, runs[k][-1][3] if runs[k] else {}))
+    return maps
 
 
 def map_velocity(config: DesignConfig, setup: SimSetup, velocity: float, phi0: np.ndarray,
                  psi0: np.ndarray, *, screen: bool = True) -> tuple[list[RegionPoint], dict]:
-    """Simulate and classify the grid points (phi0, psi0) [rad] at ``velocity`` [m/s].
-
-    With ``screen`` every point first runs :data:`SCREEN_TIME`; those that left the model are classified from that
-    run, the others are simulated for ``region.duration`` (``screen=False``: every point runs the full duration).
-    """
-    region, criteria = config.region, config.criteria
-    driver = motor_driver(config)
-    n = len(phi0)
-    runs: list[tuple | None] = [None] * n
-    todo = np.arange(n)
-    if screen and SCREEN_TIME < region.duration:
-        first = _simulate_points(config, setup, velocity, phi0, psi0, SCREEN_TIME, "screen")
-        for i, run in enumerate(first):
-            if run[2]:
-                runs[i] = run
-        todo = np.array([i for i in range(n) if runs[i] is None], int)
-    if todo.size:
-        full = _simulate_points(config, setup, velocity, phi0[todo], psi0[todo], region.duration, "full runs")
-        for i, run in zip(todo, full, strict=True):
-            runs[i] = run
-    points: list[RegionPoint] = []
-    for i, (m, events, _, _) in enumerate(runs):
-        margins = scenario_margins("region", m, criteria, driver_current_limit=driver["max_continuous_current"],
-                                   driver_name=driver.name,
-                                   driver_peak_current_limit=driver.get("peak_current_repetitive"))
-        cls = classify_point(events, m.band_entry_time_s, m.left_model_at_s, m.max_slip_ratio,
-                             criteria.max_slip_ratio, margins, duration=region.duration,
-                             band_deg=math.degrees(criteria.attitude_band))
-        points.append(RegionPoint(float(phi0[i]), float(psi0[i]), cls, m, events))
-    return points, runs[-1][3] if runs else {}
+    """:func:`map_velocities` at one velocity [m/s]: its points and the integrator's description."""
+    return map_velocities(config, setup, [velocity], phi0, psi0, screen=screen)[0]
 
 
 def _table(maps: list[RegionMap]) -> pd.DataFrame:
@@ -220,11 +266,9 @@ def run_region(config: DesignConfig, drag: DragResult | None, dynamics: Dynamics
     region, criteria = config.region, config.criteria
     setup = build_setup(config, drag=drag, dynamics=dynamics, lqr=lqr, pid=pid, battery=battery)
     phi0, psi0 = region_grid(region)
-    maps: list[RegionMap] = []
-    integrator: dict = {}
-    for velocity in region.velocities:
-        points, integrator = map_velocity(config, setup, velocity, phi0, psi0)
-        maps.append(RegionMap(float(velocity), points))
+    mapped = map_velocities(config, setup, region.velocities, phi0, psi0)
+    maps = [RegionMap(float(velocity), points) for velocity, (points, _) in zip(region.velocities, mapped, strict=True)]
+    integrator: dict = mapped[-1][1] if mapped else {}
     worst = min(maps, key=lambda rm: rm.min_unrecovered_tilt)
     smallest = worst.min_unrecovered_tilt
     fraction = sum(rm.recovered_fraction * len(rm.points) for rm in maps) / sum(len(rm.points) for rm in maps)
