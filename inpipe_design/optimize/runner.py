@@ -48,6 +48,9 @@ class OptimizeOutcome:
     comparison: list[dict] = field(default_factory=list)
     #: The walk back toward the start when the optimum failed its verify run (``None``: no repair ran).
     repair: RepairOutcome | None = None
+    #: The steps the verify run ran, in order (``verify: design``: the whole chain of ``inpipe design``, the region
+    #: map included when ``region.in_design``); empty when no verify run ran.
+    verify_steps: list[str] = field(default_factory=list)
 
     @property
     def passed(self) -> bool:
@@ -87,6 +90,7 @@ def run_optimize(plan: OptimizePlan, out: Path, *, executor: str = "serial", wor
     explanation: list[str] = []
     verify_passed: bool | None = None
     verify_failed: list[str] = []
+    verify_steps: list[str] = []
     repair: RepairOutcome | None = None
     if result.feasible:
         path = out / OPTIMIZED_YAML
@@ -102,6 +106,9 @@ def run_optimize(plan: OptimizePlan, out: Path, *, executor: str = "serial", wor
             # the report of the design file as written (one report, however many verify runs the repair needed)
             files += [out / REPORT_SUBDIR / name for name in write_report_folder(run, out / REPORT_SUBDIR)]
             verify_passed, verify_failed = run.passed, [m.name for m in run.failed_margins]
+            # 'design' names the whole chain: say which steps that was (the region map too, by default); a list
+            # of steps is reported as the spec gives it
+            verify_steps = list(run.results) if _is_whole_design(plan.verify) else list(plan.verify)
     else:
         path = out / CLOSEST_YAML
         path.write_text(design_yaml(plan, result.best, result.baseline, date=date, optimum=False), encoding="utf-8")
@@ -128,7 +135,8 @@ def run_optimize(plan: OptimizePlan, out: Path, *, executor: str = "serial", wor
                          + ("optimum" if result.feasible else "closest candidate"), subtitle=subtitle, found=found)
     files += [out / f"{COMPARISON_NAME}.{ext}" for ext in ("txt", "json", "pdf")]
     return OptimizeOutcome(plan=plan, result=result, verify_passed=verify_passed, verify_failed=verify_failed,
-                           files=files, explanation=explanation, comparison=rows, repair=repair)
+                           files=files, explanation=explanation, comparison=rows, repair=repair,
+                           verify_steps=verify_steps)
 
 
 def _repair(plan: OptimizePlan, result: OptimizeResult, run: DesignRun, path: Path, date: str,
@@ -187,16 +195,21 @@ def _drop_report(report: Path) -> None:
         shutil.rmtree(report)
 
 
+def _is_whole_design(steps: tuple[str, ...]) -> bool:
+    from inpipe_design.pipeline.design import STEP_ORDER
+
+    return set(steps) == set(STEP_ORDER)
+
+
 def _verify(path: Path, steps: tuple[str, ...]) -> DesignRun:
     """Run the optimum's design file through the verify steps (the full design for 'design')."""
     from inpipe_design.config.loader import load_config
     from inpipe_design.pipeline.cache import StepCache
-    from inpipe_design.pipeline.design import STEP_ORDER
     from inpipe_design.pipeline.run import run_design
 
     config = load_config(path)
     logging.getLogger(__name__).info("verify run of %s", path)
-    return run_design(config, cache=StepCache(), steps=None if set(steps) == set(STEP_ORDER) else steps)
+    return run_design(config, cache=StepCache(), steps=None if _is_whole_design(steps) else steps)
 
 
 def outcome_document(outcome: OptimizeOutcome, executor: str) -> dict:
@@ -223,7 +236,8 @@ def outcome_document(outcome: OptimizeOutcome, executor: str) -> dict:
         "constraints": list(result.constraint_names),
         "binding_constraints": binding_constraints(result) if not result.feasible else [],
         "explanation": outcome.explanation,
-        "verify": None if plan.verify is None else {"steps": list(plan.verify), "passed": outcome.verify_passed,
+        "verify": None if plan.verify is None else {"steps": outcome.verify_steps or list(plan.verify),
+                                                   "passed": outcome.verify_passed,
                                                    "failed_margins": outcome.verify_failed},
         "repair": None if outcome.repair is None else outcome.repair.document(plan),
         "comparison": outcome.comparison,
