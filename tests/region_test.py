@@ -181,8 +181,9 @@ def test_small_map_matches_single_runs_of_the_same_points(small_map):
 
 def test_the_map_side_by_side_is_the_serial_map(small_map):
     """Two velocities in chunks of 4 runs: 3 batches a velocity and pass, side by side on two processes where this
-    process may fork (sim/parallel.py), one after another with ``simulation.workers=1``: the same classes, the
-    events and metrics equal to round-off (a batch's numbers may differ in the last bit between processes)."""
+    process may fork (sim/parallel.py), one after another with ``simulation.workers=1``: the same classes, events
+    and metrics, number for number (each batch starts from upright whichever batch its process ran before:
+    tests/sim_batch_independence_test.py)."""
     from inpipe_design.config import load_config
     from inpipe_design.pipeline.region import map_velocities, region_grid
     from inpipe_design.pipeline.simulate import build_setup
@@ -220,8 +221,8 @@ def test_the_map_side_by_side_is_the_serial_map(small_map):
                     if isinstance(value, (bool, str)) or value is None:
                         assert theirs[key] == value, key
                     else:
-                        np.testing.assert_allclose(np.asarray(theirs[key], float), np.asarray(value, float),
-                                                   rtol=1e-12, atol=1e-12, err_msg=key)
+                        np.testing.assert_array_equal(np.asarray(theirs[key], float), np.asarray(value, float),
+                                                      err_msg=key)
 
 
 def run_cli(*args):

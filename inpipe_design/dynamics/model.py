@@ -354,7 +354,10 @@ class DynamicModel:
         Newton's method from ``start`` (..., 3) where given and finite (e.g. the previous solution of an
         integrator: 1-3 steps instead of ~5), else from the upright angle; it stops when the step is below 1e-13
         rad or, from the second step on, when the error the step leaves by the quadratic convergence the last two
-        steps show, |s|^3 / |s_previous|^2, is below 1e-16 rad (round-off).
+        steps show, |s|^3 / |s_previous|^2, is below 1e-16 rad (round-off). An element whose warm start ends
+        outside (0, pi/2) or does not converge is solved again from the upright angle: a start far from the tilt
+        (another run's solution) can reach another root of g_i, and whether a wheel reaches the wall must not
+        depend on where Newton started.
 
         Parameters
         ----------
@@ -377,7 +380,8 @@ class DynamicModel:
         phi, psi = np.broadcast_arrays(np.asarray(phi, float), np.asarray(psi, float))
         shape, size = phi.shape, phi.size
         per_element = any(type(v) is not float and np.ndim(v) for v in p)
-        if start is not None and np.shape(start) == shape + (3,):
+        warm = start is not None and np.shape(start) == shape + (3,)
+        if warm:
             # Per element: a run of a batch that left the domain (NaN) starts from upright, the others keep their
             # warm start.
             b = np.array(start, float).reshape(-1, 3)
@@ -422,10 +426,21 @@ class DynamicModel:
             keep = np.flatnonzero(going)
             active = keep if active is None else active[keep]
             previous = size_now[keep]
+        else:
+            if active is None:  # not one element converged
+                active = np.arange(size)
         b = np.stack(angles, -1)
-        beta = b.reshape(shape + (3,))
-        beta[(beta <= 0.0) | (beta >= math.pi / 2)] = np.nan
-        return beta
+        if warm:
+            # A warm-started element that left (0, pi/2) or did not converge is solved again from upright.
+            again = ~((b > 0.0) & (b < math.pi / 2)).all(axis=1)
+            if active is not None:
+                again[active] = True
+            again = np.flatnonzero(again & ~cold.all(axis=1))
+            if again.size:
+                p_again = _subset(p, again, size) if per_element else p
+                b[again] = self.arm_angles_batch(phi_flat[again], psi_flat[again], p_again)
+        b[(b <= 0.0) | (b >= math.pi / 2)] = np.nan
+        return b.reshape(shape + (3,))
 
     def wall_batch(self, phi, psi, beta1, beta2, beta3, params) -> tuple:
         """Wall residuals g_1..3 [m^2] and their slopes dg_i/dbeta_i [m^2/rad] (docs/model.md, section 2).

@@ -45,7 +45,7 @@ from inpipe_design.sim.plant import DragLaw, MechanicalModel, MotorElectrics, dr
 
 __all__ = ["SimSetup", "RunBatch", "BatchTrace", "SampledController", "simulate_batch", "resolve_method",
            "IMPLICIT_METHODS", "FIXED_STEP_METHODS", "substeps_per_sample", "fastest_mode",
-           "RK4_STABILITY_LIMIT", "reference_velocity", "reference_tilt"]
+           "RK4_MAX_STEPS_PER_SAMPLE", "RK4_STABILITY_LIMIT", "reference_velocity", "reference_tilt"]
 
 #: solve_ivp methods that use a Jacobian (stiff solvers).
 IMPLICIT_METHODS = ("Radau", "BDF", "LSODA")
@@ -202,12 +202,27 @@ def substeps_per_sample(setup: SimSetup, fastest_mode: float = 0.0) -> int:
     T_s |lambda|_max / :data:`RK4_STABILITY_LIMIT` for the plant's fastest mode ``fastest_mode`` [1/s]."""
     by_step = math.ceil(setup.sample_time / setup.fixed_step - 1e-9)
     by_mode = math.ceil(setup.sample_time * fastest_mode / RK4_STABILITY_LIMIT - 1e-9) if fastest_mode > 0 else 1
+    if by_mode > RK4_MAX_STEPS_PER_SAMPLE:
+        raise ValueError(f"the fixed-step RK4 would need {by_mode} steps a sample for the plant's fastest mode "
+                         f"({fastest_mode:.3g} 1/s; at most {RK4_MAX_STEPS_PER_SAMPLE}): use simulation.method "
+                         "Radau")
     return max(1, by_step, by_mode)
 
 
-def fastest_mode(rhs, y: np.ndarray, runs: int, n_state: int) -> float:
+#: Most fixed RK4 steps per controller sample the fastest mode may ask for. The stiffest plant here (the lateral
+#: wall friction, |lambda| ~ 2e4 1/s, which ``auto`` gives to Radau) needs about 100 at T_s = 10 ms; more than this
+#: is no plant to integrate with a fixed step, and a finite-difference Jacobian across the domain's edge gives such
+#: a number (a run frozen in one evaluation and not in the next): it is refused, not integrated for hours.
+RK4_MAX_STEPS_PER_SAMPLE = 10_000
+
+
+def fastest_mode(rhs, y: np.ndarray, runs: int, n_state: int, frozen=None) -> float:
     """Largest |eigenvalue| [1/s] of the plant's Jacobian over the runs at the state ``y`` (B, n_state), the
-    voltages held: forward differences, one batch evaluation per state (the runs are independent)."""
+    voltages held: forward differences, one batch evaluation per state (the runs are independent).
+
+    ``frozen``, if given, returns after the evaluations a (B,) mask of the runs the right-hand side froze (left the
+    model) in any of them: their rows are differences between a frozen and a moving run, not derivatives, and are
+    left out."""
     y = np.asarray(y, float)
     f0 = rhs(0.0, y.ravel()).reshape(runs, n_state)
     blocks = np.empty((runs, n_state, n_state))
@@ -216,7 +231,10 @@ def fastest_mode(rhs, y: np.ndarray, runs: int, n_state: int) -> float:
         shifted = y.copy()
         shifted[:, j] += step
         blocks[:, :, j] = (rhs(0.0, shifted.ravel()).reshape(runs, n_state) - f0) / step[:, None]
-    blocks = blocks[np.all(np.isfinite(blocks), axis=(1, 2))]
+    keep = np.all(np.isfinite(blocks), axis=(1, 2))
+    if frozen is not None:
+        keep &= ~np.asarray(frozen(), bool)
+    blocks = blocks[keep]
     return float(np.max(np.abs(np.linalg.eigvals(blocks)))) if len(blocks) else 0.0
 
 
@@ -394,6 +412,8 @@ def simulate_batch(setup: SimSetup, runs: RunBatch, *, open_loop: bool = False) 
     lost_time = np.full(B, np.nan)
     disturbances = BatchDisturbances(runs.disturbances or [None] * B, steps, ts, mech.wheel_radius, runs.velocity,
                                      setup.drag.flow_speed)
+    if hasattr(mech, "reset"):
+        mech.reset()  # the batch's numbers must not depend on the batch integrated before it
     bump_capable = hasattr(mech, "wall_offset")
     if disturbances.has_bump and not bump_capable:
         raise ValueError("a joint_bump disturbance needs mechanics with a wall_offset (sim.mechanics)")
@@ -455,7 +475,7 @@ def simulate_batch(setup: SimSetup, runs: RunBatch, *, open_loop: bool = False) 
     mode = 0.0
     if method in FIXED_STEP_METHODS:
         # the step is fixed, so its stability is checked once, at the start (the upright press is the stiffest)
-        mode = fastest_mode(rhs, y, B, n_state)
+        mode = fastest_mode(rhs, y, B, n_state, frozen=lost_now.copy)
         fixed_steps = substeps_per_sample(setup, mode)
         lost_now[:] = False  # a shifted state at the domain's edge is not the run's
         nfev += n_state + 1

@@ -61,6 +61,13 @@ class DynamicsMechanics:
         #: Radial inward offset of the wall under each wheel (B, 3) [m] (a joint bump); None: the pipe's wall.
         self.wall_offset: np.ndarray | None = None
 
+    def reset(self) -> None:
+        """Forget the last evaluation and the arm angles' Newton start: a new batch of runs starts from upright,
+        so its numbers do not depend on which batch this object integrated before (or in which process)."""
+        self._memo = None
+        self._beta_last = None
+        self._beta_key = None
+
     def _evaluate(self, q: np.ndarray, qd: np.ndarray, axial_force, slip: bool = False) -> tuple:
         """(M entries (6), F at tau = 0 (3), J (N, 3, 3), beta (N, 3), J_c (N, 3, 3) or None) at a batch of
         states: one ``DynamicModel.motion_batch`` call; J_c only with the lateral friction on or ``slip``. The

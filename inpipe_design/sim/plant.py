@@ -50,7 +50,10 @@ class MechanicalModel(Protocol):
         model may evaluate rates and accelerations of one state together."""
 
     def normal_forces(self, q: np.ndarray, traction: np.ndarray) -> np.ndarray:
-        """Normal force (B, 3) [N] each wheel presses on the wall with, given its traction (B, 3) [N]."""
+        """Normal force (B, 3) [N] each wheel presses on the wall with, given its traction (B, 3) [N].
+
+        A model that keeps state between evaluations (a solver's warm start) has ``reset()``, which the closed
+        loop calls at the start of each batch."""
 
 
 def _wheel_axis(value):
