@@ -12,11 +12,7 @@ from pathlib import Path
 from inpipe_design.config import load_config
 from inpipe_design.pipeline import design as registry
 
-__all__ = ["steps_alone", "shared_cache_folder", "chain_steps", "NO_REGION"]
-
-#: The override that leaves the region map out of a whole-chain run (``region.in_design``, default true since issue
-#: 18): for machinery tests whose overrides would otherwise pay a fresh map (about 20 s) they do not look at.
-NO_REGION = "region.in_design=false"
+__all__ = ["steps_alone", "shared_cache_folder", "chain_steps", "ProgressRecorder"]
 
 _ALONE: dict[tuple, dict] = {}
 
@@ -47,3 +43,20 @@ def shared_cache_folder(tmp_path_factory) -> Path:
     folder = tmp_path_factory.getbasetemp() / "issue6-shared-cache"
     folder.mkdir(exist_ok=True)
     return folder
+
+
+class ProgressRecorder:
+    """A progress display (``sim.progress.reporting``) that records its calls: ("begin", label, total),
+    ("advance", done), ("end",)."""
+
+    def __init__(self):
+        self.events = []
+
+    def begin(self, label, total):
+        self.events.append(("begin", label, total))
+
+    def advance(self, done):
+        self.events.append(("advance", done))
+
+    def end(self):
+        self.events.append(("end",))

@@ -203,13 +203,11 @@ def test_the_map_side_by_side_is_the_serial_map(small_map):
             calls.append(kwargs["workers"])
             return original(*args, **kwargs)
 
-        import inpipe_design.pipeline.region as region_module
-
-        region_module.integrate_batches, saved = spy, region_module.integrate_batches
+        parallel.integrate_batches, saved = spy, parallel.integrate_batches
         try:
             maps[workers] = map_velocities(config, setup, config.region.velocities, *region_grid(config.region))
         finally:
-            region_module.integrate_batches = saved
+            parallel.integrate_batches = saved
         assert calls == ([] if workers == 1 or not parallel.fork_allowed() else [2, 2])  # screen, full runs
     for (serial, _), (side, _) in zip(maps[1], maps[2], strict=True):
         assert [p.point_class.name for p in serial] == [p.point_class.name for p in side]

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from design_support import steps_alone
+from design_support import ProgressRecorder, steps_alone
 
 from inpipe_design.config import load_config
 from inpipe_design.config.schema_control import Scenario
@@ -54,7 +54,7 @@ def test_side_by_side_gives_the_serial_traces(done, monkeypatch):
         calls.append(kwargs["workers"])
         return original(*args, **kwargs)
 
-    monkeypatch.setattr("inpipe_design.pipeline.simulate.integrate_batches", spy)
+    monkeypatch.setattr(parallel, "integrate_batches", spy)
     serial = _simulate(done, 1)
     assert calls == []  # one process: the serial loop
     side = _simulate(done, 2)
@@ -75,23 +75,9 @@ def test_the_traces_carry_the_named_columns(done):
     assert any(key.startswith("phi") for key in trace) and any(key.startswith("psi") for key in trace)
 
 
-class _Recorder:
-    def __init__(self):
-        self.events = []
-
-    def begin(self, label, total):
-        self.events.append(("begin", label, total))
-
-    def advance(self, done):
-        self.events.append(("advance", done))
-
-    def end(self):
-        self.events.append(("end",))
-
-
 @needs_fork
 def test_side_by_side_reports_one_stage_to_its_end(done):
-    recorder = _Recorder()
+    recorder = ProgressRecorder()
     with sim_progress.reporting(recorder):
         _simulate(done, 2)
     begins = [e for e in recorder.events if e[0] == "begin"]
@@ -170,7 +156,7 @@ def test_the_worker_count_does_not_change_the_step_cache_key():
     assert step_cache_key(load_config(PAPER, ["simulation.fixed_step=4 ms"]), "simulate") != keys[1]
 
 
-class _ThreadedDisplay(_Recorder):
+class _ThreadedDisplay(ProgressRecorder):
     """A display with a refresh thread, like rich's Progress: started at ``begin``."""
 
     def __init__(self):

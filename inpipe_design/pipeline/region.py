@@ -26,11 +26,10 @@ from inpipe_design.pipeline.dynamics import DynamicsResult
 from inpipe_design.pipeline.motor import motor_driver
 from inpipe_design.pipeline.result import StepResult
 from inpipe_design.pipeline.simulate import build_setup
-from inpipe_design.sim import progress as sim_progress
 from inpipe_design.sim.batch import batch_metrics
 from inpipe_design.sim.closed_loop import RunBatch, SimSetup, simulate_batch
 from inpipe_design.sim.metrics import RunMetrics
-from inpipe_design.sim.parallel import fork_allowed, integrate_batches, resolve_workers
+from inpipe_design.sim.parallel import integrate_in_stages, resolve_workers
 from inpipe_design.verify.region import (
     RECOVERED,
     REGION_CLASSES,
@@ -134,8 +133,8 @@ def _simulate_jobs(config: DesignConfig, setup: SimSetup,
     integrator) of each point, ``region.chunk`` runs per batch.
 
     The batches are independent: side by side in forked processes where that is safe and ``simulation.workers``
-    allows it (``sim.parallel``: each batch integrated as in the serial loop, so the same numbers), otherwise one
-    after another.
+    allows it (``sim.parallel``: each batch integrated as in the serial loop; the numbers agree to round-off, the
+    classes exactly, tests/region_test.py), otherwise one after another.
     """
     region, criteria = config.region, config.criteria
     limit = _voltage_limit(setup, region.supply)
@@ -148,27 +147,14 @@ def _simulate_jobs(config: DesignConfig, setup: SimSetup,
             items.append((j, batch, f"region map at {velocity:.3g} m/s, {what}, points {start + 1}-{part.stop} of "
                                     f"{len(phi0)}"))
     workers = resolve_workers(config.simulation.workers, len(items))
-    if workers <= 1 or len(items) <= 1 or not fork_allowed():
-        traces = []
-        for _, batch, label in items:
-            with sim_progress.stage(label, float(batch.duration)):
-                traces.append(simulate_batch(setup, batch))
-    else:
-        costs = [float(batch.duration) * batch.size for _, batch, _ in items]
-        done = [0.0]
-
-        def finished(index: int) -> None:
-            done[0] += costs[index]
-            sim_progress.advance(done[0])
-
-        label = (f"region map, {', '.join(sorted({what for *_, what in jobs}))}: {len(items)} batches on {workers} "
-                 "processes (progress in run-seconds)")
-        traces = integrate_batches([(setup, batch) for _, batch, _ in items], simulate_batch, workers=workers,
-                                   costs=costs, on_done=finished,
-                                   while_running=lambda: sim_progress.stage(label, sum(costs)))
-        for trace in traces:
-            if isinstance(trace, BaseException):
-                raise trace
+    label = (f"region map, {', '.join(sorted({what for *_, what in jobs}))}: {len(items)} batches on {workers} "
+             "processes (progress in run-seconds)")
+    traces = integrate_in_stages([(setup, batch) for _, batch, _ in items], simulate_batch,
+                                 labels=[text for *_, text in items], label=label, workers=workers,
+                                 costs=[float(batch.duration) * batch.size for _, batch, _ in items])
+    for trace in traces:
+        if isinstance(trace, BaseException):
+            raise trace
     out: list[list[tuple]] = [[] for _ in jobs]
     for (j, batch, _), trace in zip(items, traces, strict=True):
         metrics = batch_metrics(setup, batch, trace, band=criteria.attitude_band, velocity_band=criteria.velocity_band,

@@ -32,7 +32,6 @@ from inpipe_design.pipeline.geometry import arm_geometry
 from inpipe_design.pipeline.motor import driver_summary, motor_driver
 from inpipe_design.pipeline.result import StepResult
 from inpipe_design.pipeline.supply import SUPPLIES, supply_label
-from inpipe_design.sim import progress as sim_progress
 from inpipe_design.sim.closed_loop import (
     BatchTrace,
     RunBatch,
@@ -43,7 +42,7 @@ from inpipe_design.sim.closed_loop import (
 )
 from inpipe_design.sim.mechanics import mechanics_from_parameters
 from inpipe_design.sim.metrics import RunMetrics, run_metrics
-from inpipe_design.sim.parallel import fork_allowed, integrate_batches, resolve_workers
+from inpipe_design.sim.parallel import integrate_in_stages, resolve_workers
 from inpipe_design.sim.plant import DragLaw, MotorElectrics
 from inpipe_design.verify.simulate import scenario_margins
 
@@ -394,30 +393,11 @@ def scenario_groups(config: DesignConfig, setup: SimSetup, scenarios: list[Scena
 
 def _integrate_groups(groups: list[ScenarioGroup], engine, open_loop: bool, workers: int) -> list:
     """Each group's ``BatchTrace`` (or the ``ValueError`` of its run), with the progress display: one stage per
-    group one after another, one stage for all of them side by side."""
-    tasks = [(g.setup, g.batch) for g in groups]
-    if workers <= 1 or len(groups) <= 1 or not fork_allowed():
-        traces = []
-        for group in groups:
-            try:
-                with sim_progress.stage(group.label, float(group.batch.duration)):
-                    traces.append(engine(group.setup, group.batch, open_loop=open_loop))
-            except ValueError as exc:
-                traces.append(exc)
-                break
-        return traces + [None] * (len(groups) - len(traces))
-    durations = [float(g.batch.duration) for g in groups]
+    group one after another, one stage for all of them side by side (:func:`sim.parallel.integrate_in_stages`)."""
     runs = sum(len(g.indices) for g in groups)
-    done = [0.0]
-
-    def finished(index: int) -> None:
-        done[0] += durations[index]
-        sim_progress.advance(done[0])
-
-    label = f"{runs} scenarios in {len(groups)} batches on {workers} processes"
-    # The display starts once the workers are forked (its refresh thread must not exist at the fork).
-    return integrate_batches(tasks, engine, open_loop=open_loop, workers=workers, costs=durations,
-                             on_done=finished, while_running=lambda: sim_progress.stage(label, sum(durations)))
+    return integrate_in_stages([(g.setup, g.batch) for g in groups], engine, labels=[g.label for g in groups],
+                               label=f"{runs} scenarios in {len(groups)} batches on {workers} processes",
+                               workers=workers, open_loop=open_loop)
 
 
 def simulate_scenarios(config: DesignConfig, setup: SimSetup, scenarios: list[Scenario], *,

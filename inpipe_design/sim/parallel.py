@@ -24,7 +24,7 @@ from contextlib import AbstractContextManager, nullcontext
 
 from inpipe_design.sim import progress as sim_progress
 
-__all__ = ["available_cores", "fork_allowed", "integrate_batches", "resolve_workers"]
+__all__ = ["available_cores", "fork_allowed", "integrate_batches", "integrate_in_stages", "resolve_workers"]
 
 # The batches of the running call, read by the forked children (inherited memory, never pickled).
 _TASKS: list[tuple[object, object]] = []
@@ -126,3 +126,36 @@ def integrate_batches(tasks: Sequence[tuple[object, object]], engine: Callable, 
     finally:
         _TASKS, _ENGINE, _OPEN_LOOP = [], None, False
     return results
+
+
+def integrate_in_stages(tasks: Sequence[tuple[object, object]], engine: Callable, *, labels: Sequence[str],
+                        label: str, workers: int = 1, costs: Sequence[float] | None = None,
+                        open_loop: bool = False) -> list[object | BaseException | None]:
+    """:func:`integrate_batches` with the progress display of a step (the simulate step's scenario batches, the
+    region map's chunks).
+
+    One after another (one worker, one task, or a process that may not fork): a stage per task, ``labels[i]`` over
+    its batch's simulated seconds; the first ``ValueError`` stops the loop, the tasks after it are ``None``. Side
+    by side: one stage ``label`` for all, advanced by ``costs`` (default each batch's simulated seconds) as the
+    batches finish; ``costs`` also orders them (the costliest first).
+    """
+    if workers <= 1 or len(tasks) <= 1 or not fork_allowed():
+        traces: list[object | BaseException | None] = []
+        for (setup, batch), text in zip(tasks, labels, strict=True):
+            try:
+                with sim_progress.stage(text, float(batch.duration)):
+                    traces.append(engine(setup, batch, open_loop=open_loop))
+            except ValueError as exc:
+                traces.append(exc)
+                break
+        return traces + [None] * (len(tasks) - len(traces))
+    weights = [float(batch.duration) for _, batch in tasks] if costs is None else [float(c) for c in costs]
+    done = [0.0]
+
+    def finished(index: int) -> None:
+        done[0] += weights[index]
+        sim_progress.advance(done[0])
+
+    # The display starts once the workers are forked (its refresh thread must not exist at the fork).
+    return integrate_batches(tasks, engine, open_loop=open_loop, workers=workers, costs=weights, on_done=finished,
+                             while_running=lambda: sim_progress.stage(label, sum(weights)))
