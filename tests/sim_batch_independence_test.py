@@ -55,6 +55,9 @@ def test_a_far_warm_start_gives_the_angles_of_the_wall_equation(paper_setup):
         residual = model.wall_batch(phi, psi, beta[:, 0], beta[:, 1], beta[:, 2], values)
         for i in range(3):  # g_i = 0 to round-off, relative to the slope (an angle error below 1e-12 rad)
             assert np.all(np.abs(residual[i] / residual[3 + i]) < 1e-12)
+        # a batch of designs (one parameter set per element, here four copies of the one): the same angles
+        per_element = tuple(np.full(4, v) for v in values)
+        np.testing.assert_array_equal(model.arm_angles_batch(phi, psi, per_element, start=start), beta)
 
 
 def test_the_second_chunk_integrates_as_if_it_ran_first(paper_setup):
