@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 from inpipe_design.config import load_config
+from inpipe_design.errors import ConfigError
 from inpipe_design.pipeline.monte_carlo import design_setup
 from inpipe_design.sim.closed_loop import (
     RK4_MAX_STEPS_PER_SAMPLE,
@@ -102,5 +103,5 @@ def test_fastest_mode_leaves_out_the_runs_an_evaluation_froze():
 def test_a_mode_no_fixed_step_can_carry_is_refused_not_integrated(paper_setup):
     # T_s |lambda| / 2 steps a sample: at 5 ms, |lambda| = 4e6 1/s asks for 10,000 (the most), 8e6 for 20,000
     assert substeps_per_sample(paper_setup, fastest_mode=4e6) == RK4_MAX_STEPS_PER_SAMPLE
-    with pytest.raises(ValueError, match=r"20000 steps a sample .* use simulation.method Radau"):
+    with pytest.raises(ConfigError, match=r"^simulation.method = .*20000 steps a sample .* simulation.method Radau"):
         substeps_per_sample(paper_setup, fastest_mode=8e6)

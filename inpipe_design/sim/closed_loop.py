@@ -38,6 +38,7 @@ from inpipe_design.calc.constants import STANDARD_GRAVITY
 from inpipe_design.control.combined import CombinedController, ramp_reference, tilt_reference
 from inpipe_design.control.observer import EncoderSpeed, ImuModel, MahonyFilter, rotation_pitch_yaw
 from inpipe_design.control.pid import PidGains
+from inpipe_design.errors import ConfigError
 from inpipe_design.sim import progress as sim_progress
 from inpipe_design.sim.disturbance import BatchDisturbances
 from inpipe_design.sim.mechanics import tilt_feedforward
@@ -203,9 +204,10 @@ def substeps_per_sample(setup: SimSetup, fastest_mode: float = 0.0) -> int:
     by_step = math.ceil(setup.sample_time / setup.fixed_step - 1e-9)
     by_mode = math.ceil(setup.sample_time * fastest_mode / RK4_STABILITY_LIMIT - 1e-9) if fastest_mode > 0 else 1
     if by_mode > RK4_MAX_STEPS_PER_SAMPLE:
-        raise ValueError(f"the fixed-step RK4 would need {by_mode} steps a sample for the plant's fastest mode "
-                         f"({fastest_mode:.3g} 1/s; at most {RK4_MAX_STEPS_PER_SAMPLE}): use simulation.method "
-                         "Radau")
+        # A design the fixed step cannot carry, not a disturbance of one run: the whole step stops (exit 2).
+        raise ConfigError(f"simulation.method = {setup.method}: the fixed-step RK4 would need {by_mode} steps a "
+                          f"sample for the plant's fastest mode ({fastest_mode:.3g} 1/s; at most "
+                          f"{RK4_MAX_STEPS_PER_SAMPLE}): use simulation.method Radau")
     return max(1, by_step, by_mode)
 
 
