@@ -430,16 +430,19 @@ class DynamicModel:
             if active is None:  # not one element converged
                 active = np.arange(size)
         b = np.stack(angles, -1)
+        inside = (b > 0.0) & (b < math.pi / 2)  # False for NaN too
         if warm:
             # A warm-started element that left (0, pi/2) or did not converge is solved again from upright.
-            again = ~((b > 0.0) & (b < math.pi / 2)).all(axis=1)
-            if active is not None:
+            again = ~inside.all(axis=1)
+            if active is not None and active.size:
                 again[active] = True
-            again = np.flatnonzero(again & ~cold.all(axis=1))
-            if again.size:
-                p_again = _subset(p, again, size) if per_element else p
-                b[again] = self.arm_angles_batch(phi_flat[again], psi_flat[again], p_again)
-        b[(b <= 0.0) | (b >= math.pi / 2)] = np.nan
+            if again.any():
+                again = np.flatnonzero(again & ~cold.all(axis=1))
+                if again.size:
+                    p_again = _subset(p, again, size) if per_element else p
+                    b[again] = self.arm_angles_batch(phi_flat[again], psi_flat[again], p_again)
+                    inside[again] = np.isfinite(b[again])  # already NaN outside (0, pi/2)
+        b[~inside] = np.nan
         return b.reshape(shape + (3,))
 
     def wall_batch(self, phi, psi, beta1, beta2, beta3, params) -> tuple:
