@@ -133,8 +133,8 @@ def _simulate_jobs(config: DesignConfig, setup: SimSetup,
     integrator) of each point, ``region.chunk`` runs per batch.
 
     The batches are independent: side by side in forked processes where that is safe and ``simulation.workers``
-    allows it (``sim.parallel``: each batch integrated as in the serial loop; the numbers agree to round-off, the
-    classes exactly, tests/region_test.py), otherwise one after another.
+    allows it (``sim.parallel``: each batch integrated as in the serial loop from upright, so the same numbers,
+    tests/region_test.py), otherwise one after another.
     """
     region, criteria = config.region, config.criteria
     limit = _voltage_limit(setup, region.supply)

@@ -197,6 +197,14 @@ def resolve_method(setup: SimSetup) -> str:
 RK4_STABILITY_LIMIT = 2.0
 
 
+#: Most fixed RK4 steps per controller sample the fastest mode may ask for. The stiffest plant here (the lateral
+#: wall friction, |lambda| ~ 2e4 1/s, which ``auto`` gives to Radau) needs T_s |lambda| / 2 = 50 at the 5 ms
+#: sample; more than this is no plant to integrate with a fixed step, and a finite-difference Jacobian across the
+#: domain's edge gives such a number (a run frozen in one evaluation and not in the next): it is refused, not
+#: integrated for hours.
+RK4_MAX_STEPS_PER_SAMPLE = 10_000
+
+
 def substeps_per_sample(setup: SimSetup, fastest_mode: float = 0.0) -> int:
     """Fixed steps per controller sample: the sample time over ``fixed_step``, rounded up (the zero-order hold
     changes the voltages at the samples only, so each step lies inside one sample), and at least
@@ -209,13 +217,6 @@ def substeps_per_sample(setup: SimSetup, fastest_mode: float = 0.0) -> int:
                           f"sample for the plant's fastest mode ({fastest_mode:.3g} 1/s; at most "
                           f"{RK4_MAX_STEPS_PER_SAMPLE}): use simulation.method Radau")
     return max(1, by_step, by_mode)
-
-
-#: Most fixed RK4 steps per controller sample the fastest mode may ask for. The stiffest plant here (the lateral
-#: wall friction, |lambda| ~ 2e4 1/s, which ``auto`` gives to Radau) needs about 100 at T_s = 10 ms; more than this
-#: is no plant to integrate with a fixed step, and a finite-difference Jacobian across the domain's edge gives such
-#: a number (a run frozen in one evaluation and not in the next): it is refused, not integrated for hours.
-RK4_MAX_STEPS_PER_SAMPLE = 10_000
 
 
 def fastest_mode(rhs, y: np.ndarray, runs: int, n_state: int, frozen=None) -> float:
