@@ -238,15 +238,22 @@ def test_a_batched_sweep_writes_the_rows_of_the_point_by_point_sweep(tmp_path, m
             assert a.tolist() == b.tolist(), column
 
 
-def test_the_batched_battery_and_motor_bodies_run_without_falling_back(base_si, monkeypatch):
-    """A feasible point must not reach the scalar fallback of the battery or motor step (a silent fallback would
-    keep the results equal while the batched path does nothing)."""
-    from inpipe_design.pipeline import battery_batch
+def test_the_batched_steps_run_without_falling_back(base_si, monkeypatch):
+    """A feasible point must not reach the scalar fallback of any batched step (a silent fallback keeps the results
+    equal while the batched path does nothing). The bundled design fixes its spring wire
+    (spring.design.wire_diameter), which the batched spring step once left to the scalar path for every point."""
+    from inpipe_design.pipeline import batch, battery_batch
 
     def refuse(name, config, done):
         raise AssertionError(f"the batched {name} step fell back to the scalar path")
 
     monkeypatch.setattr(battery_batch, "scalar_step", refuse)
-    configs = [_config(base_si), _config(base_si)]
+    monkeypatch.setattr(batch, "_scalar", refuse)
+    fixed_wire = _config(base_si)
+    assert fixed_wire.spring.design.wire_diameter is not None
+    free = copy.deepcopy(base_si)
+    free["spring"]["design"]["wire_diameter"] = None
+    configs = [fixed_wire, fixed_wire, _config(free)]
     for point in run_steps_batch(configs, ["motor"]):
         assert point.ok, (point.failed_step, point.error)
+        assert list(point.results) == ["drag", "spring", "battery", "motor"]

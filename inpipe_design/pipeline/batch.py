@@ -50,7 +50,7 @@ from inpipe_design.pipeline.drag import DragResult, sizing_pipe_radius
 from inpipe_design.pipeline.geometry import arm_geometry
 from inpipe_design.pipeline.motor import gearmotor, motor_driver
 from inpipe_design.pipeline.result import StepResult
-from inpipe_design.pipeline.spring import check_pins, sizing_traction
+from inpipe_design.pipeline.spring import check_pins, size_spring, sizing_traction
 from inpipe_design.verify.spring import pin_margins, spring_design_margins, spring_margins
 
 __all__ = ["BATCH_STEPS", "PointSteps", "run_steps_batch"]
@@ -307,9 +307,16 @@ def _spring_sizings(configs: list[DesignConfig], results: list) -> list:
     sizings: list = [None] * len(configs)
     groups: dict[str, list[int]] = {}
     for j, (config, result) in enumerate(zip(configs, results, strict=True)):
-        # A fixed wire (an optional spring.design.wire_diameter) is sized on the scalar path.
-        if result is not None and getattr(config.spring.design, "wire_diameter", None) is None:
-            groups.setdefault(config.spring.design.material, []).append(j)
+        if result is None:
+            continue
+        if config.spring.design.wire_diameter is not None:
+            # A fixed wire is the only candidate: nothing to choose on a grid, so the scalar sizing is the batch's.
+            try:
+                sizings[j] = size_spring(config, result)
+            except Exception:  # e.g. a wire outside the material's data: the scalar path says so
+                pass
+            continue
+        groups.setdefault(config.spring.design.material, []).append(j)
     for material_key, rows in groups.items():
         try:
             material = spring_wire(material_key)
