@@ -150,18 +150,25 @@ def main() -> None:
           f"{np.max(np.abs(entry[both] - adaptive_entry[both])) if both.any() else math.nan:.3g} s over "
           f"{both.sum()} runs; entering: {np.isfinite(entry).sum()} / {np.isfinite(adaptive_entry).sum()}")
     if args.baseline_src:
-        baseline = {method: _child_batch(args, method) for method in ("RK45", "RK4")}
-        (old_rk45_wall, old_rk45_cpu, _), (old_rk4_wall, old_rk4_cpu, old_entry) = baseline["RK45"], baseline["RK4"]
+        old_rk45_wall, old_rk45_cpu, _ = _child_batch(args, "RK45")
+        try:
+            old_rk4_wall, old_rk4_cpu, old_entry = _child_batch(args, "RK4")
+        except subprocess.CalledProcessError:  # sources from before the fixed-step integrator
+            old_rk4_wall = old_rk4_cpu = old_entry = None
         print(f"  sources {args.baseline_src} (child processes, same run):")
         print(f"    batch, adaptive RK45 rtol {setup.rtol:g}  {old_rk45_wall:8.2f} s wall  {old_rk45_cpu:8.2f} s CPU")
-        print(f"    batch, RK4 fixed step          {old_rk4_wall:8.2f} s wall  {old_rk4_cpu:8.2f} s CPU")
+        if old_rk4_wall is None:
+            print("    batch, RK4 fixed step          (these sources have no fixed-step integrator)")
+        else:
+            print(f"    batch, RK4 fixed step          {old_rk4_wall:8.2f} s wall  {old_rk4_cpu:8.2f} s CPU")
         print(f"  this code's RK4 batch / those sources' RK45 batch: wall {batch_time / old_rk45_wall:.3f}, CPU "
-              f"{batch_cpu / old_rk45_cpu:.3f} (target <= 0.333); / their RK4 batch: wall "
-              f"{batch_time / old_rk4_wall:.3f}, CPU {batch_cpu / old_rk4_cpu:.3f}")
-        same = np.isfinite(entry) & np.isfinite(old_entry)
-        print(f"  band entry, this RK4 vs those sources' RK4: largest difference "
-              f"{np.max(np.abs(entry[same] - old_entry[same])) if same.any() else math.nan:.3g} s over "
-              f"{same.sum()} runs; entering: {np.isfinite(entry).sum()} / {np.isfinite(old_entry).sum()}")
+              f"{batch_cpu / old_rk45_cpu:.3f} (target <= 0.333)")
+        if old_entry is not None:
+            print(f"  / their RK4 batch: wall {batch_time / old_rk4_wall:.3f}, CPU {batch_cpu / old_rk4_cpu:.3f}")
+            same = np.isfinite(entry) & np.isfinite(old_entry)
+            print(f"  band entry, this RK4 vs those sources' RK4: largest difference "
+                  f"{np.max(np.abs(entry[same] - old_entry[same])) if same.any() else math.nan:.3g} s over "
+                  f"{same.sum()} runs; entering: {np.isfinite(entry).sum()} / {np.isfinite(old_entry).sum()}")
     if args.skip_loop:
         return
 
