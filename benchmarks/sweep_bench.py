@@ -91,6 +91,25 @@ def _timed_sweep(plan, **kwargs) -> tuple[float, float, int]:
         shutil.rmtree(folder, ignore_errors=True)
 
 
+def _counting_fallbacks() -> dict[str, int]:
+    """Count the batched steps' scalar fallbacks (step name -> point-steps) from here on.
+
+    A fallback keeps the results equal while the batch does nothing, so it is invisible in the results: a design
+    change once sent every point of the bundled design's spring step to the scalar path (docs/sweeps.md).
+    """
+    from inpipe_design.pipeline import batch, battery_batch
+
+    counts: dict[str, int] = {}
+    original = battery_batch.scalar_step
+
+    def counted(name, config, done):
+        counts[name] = counts.get(name, 0) + 1
+        return original(name, config, done)
+
+    batch._scalar = battery_batch.scalar_step = counted
+    return counts
+
+
 def _batch_bench(points: int, scalar_points: int) -> dict[str, float]:
     """The batched grid sweep (serial) against the import baseline and the scalar path, measured in this run.
 
@@ -99,7 +118,9 @@ def _batch_bench(points: int, scalar_points: int) -> dict[str, float]:
     """
     _timed_sweep(_plan(_power_spec(8)))  # first-use imports (pyarrow) out of the timing
     base_wall, base_cpu = _import_baseline()
+    fallbacks = _counting_fallbacks()
     wall, cpu, evaluated = _timed_sweep(_plan(_power_spec(points)))
+    fallback_text = ", ".join(f"{k} {v}" for k, v in sorted(fallbacks.items())) or "none"
     after_wall, after_cpu = _import_baseline()  # the load may change during the sweep: both ends
     base_wall, base_cpu = min(base_wall, after_wall), min(base_cpu, after_cpu)
     s_wall, s_cpu, s_points = _timed_sweep(_plan(_power_spec(scalar_points)), chunk_size=1)  # the scalar path
@@ -107,6 +128,7 @@ def _batch_bench(points: int, scalar_points: int) -> dict[str, float]:
     print(f"  import baseline (python -c 'import numpy, scipy, pandas'): wall {base_wall:.3f} s, cpu {base_cpu:.3f} s")
     print(f"  batched sweep: wall {wall:.2f} s = {wall / base_wall:.1f}x the baseline (target <= 10x); "
           f"cpu {cpu:.2f} s = {cpu / base_cpu:.1f}x")
+    print(f"  scalar fallbacks of the batched steps (point-steps): {fallback_text}")
     print(f"  per point (cpu): batched {cpu / evaluated * 1e3:.3f} ms, scalar path {s_cpu / s_points * 1e3:.3f} ms "
           f"({s_points} points) -> speed-up {(s_cpu / s_points) / (cpu / evaluated):.1f}x "
           f"(wall: {wall / evaluated * 1e3:.3f} ms vs {s_wall / s_points * 1e3:.3f} ms, "
