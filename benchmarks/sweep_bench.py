@@ -22,6 +22,7 @@ Wall times include starting the pool / cluster and warming the caches, as a user
 from __future__ import annotations
 
 import argparse
+import contextlib
 import resource
 import shutil
 import subprocess
@@ -91,8 +92,9 @@ def _timed_sweep(plan, **kwargs) -> tuple[float, float, int]:
         shutil.rmtree(folder, ignore_errors=True)
 
 
-def _counting_fallbacks() -> dict[str, int]:
-    """Count the batched steps' scalar fallbacks (step name -> point-steps) from here on.
+@contextlib.contextmanager
+def _counting_fallbacks():
+    """Count the batched steps' scalar fallbacks (step name -> point-steps) inside the block.
 
     A fallback keeps the results equal while the batch does nothing, so it is invisible in the results: a design
     change once sent every point of the bundled design's spring step to the scalar path (docs/sweeps.md).
@@ -107,7 +109,10 @@ def _counting_fallbacks() -> dict[str, int]:
         return original(name, config, done)
 
     batch._scalar = battery_batch.scalar_step = counted
-    return counts
+    try:
+        yield counts
+    finally:
+        batch._scalar = battery_batch.scalar_step = original
 
 
 def _batch_bench(points: int, scalar_points: int) -> dict[str, float]:
@@ -118,8 +123,8 @@ def _batch_bench(points: int, scalar_points: int) -> dict[str, float]:
     """
     _timed_sweep(_plan(_power_spec(8)))  # first-use imports (pyarrow) out of the timing
     base_wall, base_cpu = _import_baseline()
-    fallbacks = _counting_fallbacks()
-    wall, cpu, evaluated = _timed_sweep(_plan(_power_spec(points)))
+    with _counting_fallbacks() as fallbacks:
+        wall, cpu, evaluated = _timed_sweep(_plan(_power_spec(points)))
     fallback_text = ", ".join(f"{k} {v}" for k, v in sorted(fallbacks.items())) or "none"
     after_wall, after_cpu = _import_baseline()  # the load may change during the sweep: both ends
     base_wall, base_cpu = min(base_wall, after_wall), min(base_cpu, after_cpu)

@@ -257,3 +257,17 @@ def test_the_batched_steps_run_without_falling_back(base_si, monkeypatch):
     for point in run_steps_batch(configs, ["motor"]):
         assert point.ok, (point.failed_step, point.error)
         assert list(point.results) == ["drag", "spring", "battery", "motor"]
+
+
+def test_a_fixed_wire_outside_the_material_data_fails_with_the_scalar_message(base_si):
+    """The batched fixed-wire sizing hands a wire the strength data does not cover (music wire: 0.10-6.5 mm, Shigley
+    Table 10-4) to the scalar path, so the point fails with its words; the other points of the batch finish."""
+    thick = copy.deepcopy(base_si)
+    thick["spring"]["design"]["wire_diameter"] = 0.007
+    configs = [_config(base_si), _config(thick)]
+    good, bad = run_steps_batch(configs, ["spring"])
+    assert good.ok
+    _, error = _scalar_chain(configs[1], ["spring"])
+    assert error is not None and error[0] == "spring"
+    assert (bad.failed_step, type(bad.error), str(bad.error)) == ("spring", type(error[1]), str(error[1]))
+    assert "spring.design.wire_diameter = 7 mm" in str(bad.error)
