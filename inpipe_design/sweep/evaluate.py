@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from pydantic import ValidationError
+from pydantic import BaseModel, ValidationError
 
 from inpipe_design.config.schema import DesignConfig
 from inpipe_design.errors import InpipeError
@@ -114,9 +114,52 @@ def _with_inputs(base: dict, inputs: dict[str, Any]) -> dict:
     return data
 
 
+#: The last base design validated, as (its resolved SI tree, the DesignConfig or None when it does not validate).
+_BASE: list[tuple[dict, DesignConfig | None]] = []
+
+
+def _base_config(base_si: dict) -> DesignConfig | None:
+    """The base design of a sweep, validated once (per process) and kept while its sweep runs."""
+    if _BASE and _BASE[0][0] is base_si:
+        return _BASE[0][1]
+    try:
+        config = DesignConfig.model_validate(base_si, context={"si": True})
+    except ValidationError:  # every point then validates in full and reports its own errors
+        config = None
+    _BASE[:] = [(base_si, config)]
+    return config
+
+
+def _validated_node(value: Any, raw: Any, validated: Any) -> Any:
+    """``value`` (a node of a point's tree) with every section it shares with the base (``raw``) replaced by the
+    base's validated section (``validated``), which pydantic takes as it is (``revalidate_instances='never'``).
+
+    A section on an input's key path stays a dict and is validated again with the point's value: its range and
+    cross-field checks (``model_validator``) run as for a whole tree. The schema has no check across sections
+    (no validator on ``DesignConfig``), so a section the point leaves alone validates as it did in the base.
+    """
+    if isinstance(validated, BaseModel) and isinstance(value, dict) and isinstance(raw, dict):
+        if value is raw:
+            return validated
+        return {key: _validated_node(child, raw.get(key), getattr(validated, key, None))
+                for key, child in value.items()}
+    if isinstance(value, list) and isinstance(raw, list) and isinstance(validated, list) \
+            and len(value) == len(raw) == len(validated):
+        return [_validated_node(child, raw_child, validated_child)
+                for child, raw_child, validated_child in zip(value, raw, validated, strict=True)]
+    return value
+
+
 def point_config(context: SweepContext, point: SweepPoint) -> DesignConfig:
-    """The resolved design of one point; a value outside the schema's range raises ValidationError."""
+    """The resolved design of one point; a value outside the schema's range raises ValidationError.
+
+    Equal to validating the base tree with the point's inputs set (``context={"si": True}``), and it is that,
+    except that the sections the inputs leave alone come validated from the base (:func:`_validated_node`).
+    """
     data = _with_inputs(context.base_si, point.inputs)
+    base = _base_config(context.base_si)
+    if base is not None:
+        data = _validated_node(data, context.base_si, base)
     config = DesignConfig.model_validate(data, context={"si": True})
     config._origin = f"{context.base_origin} (sweep point {point.index})"
     return config

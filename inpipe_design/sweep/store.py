@@ -42,6 +42,15 @@ def _encode(value: Any) -> Any:
     return value
 
 
+def _encoded_row(row: dict[str, Any]) -> dict[str, Any]:
+    """The row's values as stored (:func:`_encode` of each), without a ``checksum`` it may carry."""
+    encoded = {k: v for k, v in row.items() if k != _CHECKSUM}
+    for key, value in encoded.items():
+        if isinstance(value, float) and not math.isfinite(value):  # the rare case, in place (no call per value)
+            encoded[key] = _encode(value)
+    return encoded
+
+
 def _decode(value: Any) -> Any:
     if isinstance(value, dict) and set(value) == {"float"}:
         return float(value["float"])
@@ -53,17 +62,30 @@ _REQUIRED = {"point_id": str, "feasible": bool, "passed": bool, "failed_margins"
 _CHECKSUM = "checksum"
 
 
-def row_checksum(encoded: dict[str, Any]) -> str:
-    """Checksum of a row as stored (JSON-encoded values, without its ``checksum``): sha256 of canonical JSON."""
-    text = json.dumps({k: v for k, v in encoded.items() if k != _CHECKSUM}, sort_keys=True)
+def _digest(text: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+def row_checksum(encoded: dict[str, Any]) -> str:
+    """Checksum of a row as stored (JSON-encoded values, without its ``checksum``): sha256 of its JSON text.
+
+    The text keeps the row's column order, so the line written is that text with the checksum appended: one
+    JSON encoding a row (a row is about 300 values). Reading a line back gives the same order, hence the same text.
+    """
+    return _digest(json.dumps({k: v for k, v in encoded.items() if k != _CHECKSUM}))
+
+
+def _sorted_checksum(encoded: dict[str, Any]) -> str:
+    """The checksum of stores written by earlier versions (still read): of the row's JSON with sorted keys."""
+    return _digest(json.dumps({k: v for k, v in encoded.items() if k != _CHECKSUM}, sort_keys=True))
 
 
 def _row_problem(encoded: Any) -> str | None:
     """Why a parsed line is not a trustworthy row, or None."""
     if not isinstance(encoded, dict):
         return "not a JSON object"
-    if encoded.get(_CHECKSUM) != row_checksum(encoded):
+    stored = encoded.get(_CHECKSUM)
+    if stored != row_checksum(encoded) and stored != _sorted_checksum(encoded):
         return "checksum mismatch" if _CHECKSUM in encoded else "no checksum"
     for column, kind in _REQUIRED.items():
         if not isinstance(encoded.get(column), kind):
@@ -152,10 +174,14 @@ class PointStore:
             return handle.read(1) == b"\n"
 
     def append(self, rows: Iterable[dict[str, Any]]) -> None:
+        lines = []
         for row in rows:
-            encoded = {k: _encode(v) for k, v in row.items() if k != _CHECKSUM}
-            encoded[_CHECKSUM] = row_checksum(encoded)
-            self._file.write(json.dumps(encoded) + "\n")
+            encoded = _encoded_row(row)
+            text = json.dumps(encoded)  # = the text row_checksum(encoded) hashes
+            # = json.dumps({**encoded, "checksum": ...}): the same line as encoding the row with its checksum
+            lines.append(f'{text[:-1]}, "{_CHECKSUM}": "{_digest(text)}"}}\n' if encoded else
+                         f'{{"{_CHECKSUM}": "{_digest(text)}"}}\n')
+        self._file.write("".join(lines))
         self._file.flush()  # an interrupted or killed process keeps what is flushed
         now = time.monotonic()
         if now - self._synced_at > _SYNC_INTERVAL_S:  # fsync costs milliseconds: not after every point
