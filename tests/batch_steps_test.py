@@ -247,8 +247,13 @@ def test_the_batched_steps_run_without_falling_back(base_si, monkeypatch):
     def refuse(name, config, done):
         raise AssertionError(f"the batched {name} step fell back to the scalar path")
 
+    def one_supply(self, pack, open_circuit_voltage):
+        raise AssertionError(f"the supply of {pack.name} at {open_circuit_voltage} V was not computed for the batch")
+
     monkeypatch.setattr(battery_batch, "scalar_step", refuse)
     monkeypatch.setattr(batch, "_scalar", refuse)
+    # Every candidate pack's supply, nominal and at the end of discharge, comes from the batch's lockstep fixed point
+    monkeypatch.setattr(battery_batch._BatchLoad, "supply", one_supply)
     fixed_wire = _config(base_si)
     assert fixed_wire.spring.design.wire_diameter is not None
     free = copy.deepcopy(base_si)

@@ -128,8 +128,9 @@ def battery_step(config: DesignConfig, drag: DragResult, spring, operating, *, l
 
     # Voltage and current are selection constraints at the end of discharge (the cut-off voltage with the sag, the
     # highest current): the loop picks among the packs that meet them, or the closest one, whose margins then fail.
+    packs = candidate_packs(config) if packs is None else packs
     screening = screen_packs(
-        candidate_packs(config) if packs is None else packs, case=case,
+        packs, case=case,
         required_voltage=point.supply_voltage_required_V,
         current_for=load.current_end_of_discharge, voltage_for=load.voltage_end_of_discharge,
         corner="at the end of discharge",
@@ -142,7 +143,8 @@ def battery_step(config: DesignConfig, drag: DragResult, spring, operating, *, l
     reason = sizing.reason if screening.constraints_met else f"{screening.shortfall}; {sizing.reason}"
     sizing = dataclasses.replace(sizing, reason=reason, supply_nominal=load.nominal(sizing.pack),
                                  supply_end_of_discharge=load.end_of_discharge(sizing.pack))
-    return _result(config, sizing, drag, spring, gear, load, screening, target_source, temperature, tables=tables)
+    return _result(config, sizing, drag, spring, gear, load, screening, target_source, temperature, packs,
+                   tables=tables)
 
 
 @dataclass
@@ -222,7 +224,8 @@ def supply_summary(point: SupplyPoint) -> dict:
 
 
 def _result(config, sizing: BatterySizing, drag: DragResult, spring, gear: GearMotor, load: _Load,
-            screening: PackScreening, target_source, temperature, *, tables: bool = True) -> StepResult:
+            screening: PackScreening, target_source, temperature, candidates: list[BatteryPack], *,
+            tables: bool = True) -> StepResult:
     pack, target = sizing.pack, sizing.target_duration
     rejected = screening.rejected
     point = load.point
@@ -278,7 +281,7 @@ def _result(config, sizing: BatterySizing, drag: DragResult, spring, gear: GearM
         CalcStep("Inspection range", "L = v t", "robot speed x operation duration",
                  {"v": (speed, "m/s"), "t": (duration / HOUR, "h")}, ("L", speed * duration, "m")),
     ]
-    packs = {p.name: p for p in candidate_packs(config)}
+    packs = {p.name: p for p in candidates}
     iterations = []
     for k, it in enumerate(sizing.iterations):
         row = {"iteration": k + 1, **it.to_dict(), "selected": k == sizing.selected_iteration}

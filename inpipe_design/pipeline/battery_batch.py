@@ -23,20 +23,27 @@ __all__ = ["battery_result", "motor_result", "scalar_step"]
 
 
 class _BatchLoad(_Load):
-    """The battery step's load, its nominal supplies computed beforehand for the whole batch (same values)."""
+    """The battery step's load, its supplies (nominal and at the end of discharge) computed beforehand for the
+    whole batch (same values)."""
 
-    def __init__(self, *args, nominal: dict | None = None):
+    def __init__(self, *args, nominal: dict | None = None, end_of_discharge: dict | None = None):
         super().__init__(*args)
         self._batch_nominal = nominal or {}
+        self._batch_end_of_discharge = end_of_discharge or {}
 
     def nominal(self, pack):
         found = self._batch_nominal.get(pack.name)
         return found if found is not None else super().nominal(pack)
 
+    def end_of_discharge(self, pack):
+        found = self._batch_end_of_discharge.get(pack.name)
+        return found if found is not None else super().end_of_discharge(pack)
+
 
 def prepare_supplies(configs: list[DesignConfig], memos: list[dict]) -> None:
-    """The nominal supply of every candidate pack of every point, one lockstep fixed point for the batch
-    (``calc.battery.loaded_supplies``): ``memo["nominal"] = {pack name: SupplyPoint}``."""
+    """The supply of every candidate pack of every point, nominal and at the end of discharge (the open-circuit
+    voltage at the pack's cut-off), one lockstep fixed point for the batch (``calc.battery.loaded_supplies``):
+    ``memo["nominal"]`` and ``memo["end_of_discharge"]`` = {pack name: SupplyPoint}."""
     pairs: list[tuple[int, object]] = []
     loads = []
     for j, (config, memo) in enumerate(zip(configs, memos, strict=True)):
@@ -48,19 +55,20 @@ def prepare_supplies(configs: list[DesignConfig], memos: list[dict]) -> None:
             continue
         _, driver, point = memo["operating"]
         drivers = number_of_drivers(config, driver) * (driver["quiescent_current"] + driver["logic_current"])
-        memo["nominal"] = {}
-        for pack in packs:
-            pairs.append((j, pack))
-            loads.append((pack.nominal_voltage, pack.internal_resistance, config.robot.number_of_wheels,
-                          point.supply_voltage_required_V, point.current_A, drivers,
-                          config.battery.electronics_current))
+        memo["nominal"], memo["end_of_discharge"] = {}, {}
+        for corner, voltage in (("nominal", "nominal_voltage"), ("end_of_discharge", "cutoff_voltage")):
+            for pack in packs:
+                pairs.append((j, corner, pack))
+                loads.append((getattr(pack, voltage), pack.internal_resistance, config.robot.number_of_wheels,
+                              point.supply_voltage_required_V, point.current_A, drivers,
+                              config.battery.electronics_current))
     if not pairs:
         return
     columns = np.array(loads, dtype=float).T
     supplies = loaded_supplies(columns[0], columns[1], number_of_motors=columns[2], bridge_input_voltage=columns[3],
                                motor_current=columns[4], drivers_current=columns[5], electronics_current=columns[6])
-    for (j, pack), supply in zip(pairs, supplies, strict=True):
-        memos[j]["nominal"][pack.name] = supply
+    for (j, corner, pack), supply in zip(pairs, supplies, strict=True):
+        memos[j][corner][pack.name] = supply
 
 
 def _packs(config: DesignConfig, memo: dict) -> list:
@@ -96,7 +104,8 @@ def _battery(config: DesignConfig, done: dict[str, StepResult], memo: dict) -> S
     _, driver, point = memo["operating"]
     load = _BatchLoad(config.robot.number_of_wheels, point,
                       number_of_drivers(config, driver) * (driver["quiescent_current"] + driver["logic_current"]),
-                      config.battery.electronics_current, nominal=memo.get("nominal"))
+                      config.battery.electronics_current, nominal=memo.get("nominal"),
+                      end_of_discharge=memo.get("end_of_discharge"))
     return battery_step(config, drag, spring, memo["operating"], load=load, packs=_packs(config, memo), tables=False)
 
 

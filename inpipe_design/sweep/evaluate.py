@@ -145,6 +145,8 @@ def _validated_node(value: Any, raw: Any, validated: Any) -> Any:
                 for key, child in value.items()}
     if isinstance(value, list) and isinstance(raw, list) and isinstance(validated, list) \
             and len(value) == len(raw) == len(validated):
+        if value is raw and all(isinstance(item, BaseModel) for item in validated):
+            return list(validated)  # a list of sections no input touches (the scenarios)
         return [_validated_node(child, raw_child, validated_child)
                 for child, raw_child, validated_child in zip(value, raw, validated, strict=True)]
     return value
@@ -225,7 +227,10 @@ def _record(context: SweepContext, done: dict[str, StepResult], row: dict[str, A
     for step_name, result in done.items():
         outputs: dict[str, Any] = {}
         flatten_summary(step_name, result.summary, outputs)
-        row.update({f"output.{k}": v for k, v in outputs.items() if _wanted(k, context.record_outputs)})
+        if context.record_outputs is None:  # record everything (the default): no pattern to match per key
+            row.update({f"output.{k}": v for k, v in outputs.items()})
+        else:
+            row.update({f"output.{k}": v for k, v in outputs.items() if _wanted(k, context.record_outputs)})
         for margin in result.margins:
             margins.append(margin)
             if _wanted(margin.name, context.record_margins):

@@ -44,10 +44,14 @@ def _encode(value: Any) -> Any:
 
 def _encoded_row(row: dict[str, Any]) -> dict[str, Any]:
     """The row's values as stored (:func:`_encode` of each), without a ``checksum`` it may carry."""
-    encoded = {k: v for k, v in row.items() if k != _CHECKSUM}
-    for key, value in encoded.items():
-        if isinstance(value, float) and not math.isfinite(value):  # the rare case, in place (no call per value)
-            encoded[key] = _encode(value)
+    encoded = dict(row)
+    encoded.pop(_CHECKSUM, None)
+    # One sum finds a NaN or an infinity among the floats (it propagates both); only then look value by value. A
+    # finite sum overflowing to inf only sends the row through the exact check below.
+    if not math.isfinite(sum([v for v in encoded.values() if isinstance(v, float)])):
+        for key, value in encoded.items():
+            if isinstance(value, float) and not math.isfinite(value):
+                encoded[key] = _encode(value)
     return encoded
 
 
