@@ -14,6 +14,7 @@ from inpipe_design.pipeline.batch import BATCH_STEPS
 from inpipe_design.pipeline.design import steps_with_needs
 from inpipe_design.sweep.evaluate import SweepContext, evaluate_chunk
 from inpipe_design.sweep.executors import chunked, default_chunk_size, local_workers, run_chunks
+from inpipe_design.sweep.heap import FinishedRows
 from inpipe_design.sweep.points import SweepPoint, expand_points
 from inpipe_design.sweep.spec import SweepPlan
 from inpipe_design.sweep.store import PointStore, rows_to_frame, write_results
@@ -84,53 +85,56 @@ def run_sweep(plan: SweepPlan, out: Path, *, executor: str = "serial", workers: 
     if progress is not None:
         progress(done, len(points))
 
-    if pending:
-        parallel = executor != "serial"
-        n_workers = local_workers(workers) if parallel and scheduler is None and client is None else (workers or 1)
-        # Points sharing an id (a repeated grid value) are evaluated once and counted for each copy.
-        copies = pd.Series([p.point_id for p in points]).value_counts().to_dict()
-        with store:
-            def finished(rows: list[dict[str, Any]]) -> None:
-                nonlocal done
-                store.append(rows)
-                for row in rows:
-                    stored[row["point_id"]] = row
-                    done += copies.get(row["point_id"], 1)
-                if progress is not None:
-                    progress(done, len(points))
+    # Rows finished (and reused) stay alive until the results are written: keep the collector off them.
+    with FinishedRows() as kept:
+        if pending:
+            parallel = executor != "serial"
+            n_workers = local_workers(workers) if parallel and scheduler is None and client is None else (workers or 1)
+            # Points sharing an id (a repeated grid value) are evaluated once and counted for each copy.
+            copies = pd.Series([p.point_id for p in points]).value_counts().to_dict()
+            with store:
+                def finished(rows: list[dict[str, Any]]) -> None:
+                    nonlocal done
+                    store.append(rows)
+                    for row in rows:
+                        stored[row["point_id"]] = row
+                        done += copies.get(row["point_id"], 1)
+                    kept.keep()
+                    if progress is not None:
+                        progress(done, len(points))
 
-            todo = pending
-            if parallel:
-                # The first point runs here, before any worker starts: it does the heavy shared work once
-                # (e.g. derives the symbolic model into the disk cache) and its row is kept. A point that
-                # fails early may not reach that work, so try the next (a few at most).
-                for _ in range(_PARENT_POINTS):
-                    if not todo:
-                        break
-                    rows = evaluate_chunk(context, todo[:1])
-                    finished(rows)
-                    todo = todo[1:]
-                    if rows[0]["feasible"]:
-                        break
-            # Sweeps of batched steps only run in vectorized chunks, and so do sweeps with the simulation (their
-            # points' runs integrate together); others one point per chunk serially.
-            chain = steps_with_needs(plan.steps)
-            batched = all(step in BATCH_STEPS for step in chain)
-            simulated = "simulate" in chain
-            size = chunk_size or (default_chunk_size(len(todo), n_workers if parallel else 1, batched=batched,
-                                                     simulated=simulated)
-                                  if parallel or batched or simulated else 1)
-            if todo:
-                for rows in run_chunks(context, chunked(todo, size), executor, workers=workers,
-                                       scheduler=scheduler, client=client):
-                    finished(rows)
+                todo = pending
+                if parallel:
+                    # The first point runs here, before any worker starts: it does the heavy shared work once
+                    # (e.g. derives the symbolic model into the disk cache) and its row is kept. A point that
+                    # fails early may not reach that work, so try the next (a few at most).
+                    for _ in range(_PARENT_POINTS):
+                        if not todo:
+                            break
+                        rows = evaluate_chunk(context, todo[:1])
+                        finished(rows)
+                        todo = todo[1:]
+                        if rows[0]["feasible"]:
+                            break
+                # Sweeps of batched steps only run in vectorized chunks, and so do sweeps with the simulation (their
+                # points' runs integrate together); others one point per chunk serially.
+                chain = steps_with_needs(plan.steps)
+                batched = all(step in BATCH_STEPS for step in chain)
+                simulated = "simulate" in chain
+                size = chunk_size or (default_chunk_size(len(todo), n_workers if parallel else 1, batched=batched,
+                                                         simulated=simulated)
+                                      if parallel or batched or simulated else 1)
+                if todo:
+                    for rows in run_chunks(context, chunked(todo, size), executor, workers=workers,
+                                           scheduler=scheduler, client=client):
+                        finished(rows)
 
-    rows = []
-    for point in points:
-        row = dict(stored[point.point_id])
-        row.update(point_index=point.index, grid_index=point.grid_index, sample=point.sample)
-        rows.append(row)
-    frame = rows_to_frame(rows)
-    files = write_results(frame, out)
+        rows = []
+        for point in points:
+            row = dict(stored[point.point_id])
+            row.update(point_index=point.index, grid_index=point.grid_index, sample=point.sample)
+            rows.append(row)
+        frame = rows_to_frame(rows)
+        files = write_results(frame, out)
     return SweepOutcome(frame=frame, points=len(points), evaluated=len(pending), reused=len(points) - len(pending),
                         files=files, rejected=rejected)
