@@ -871,12 +871,11 @@ def loaded_supplies(open_circuit_voltage, internal_resistance, *, number_of_moto
                             electronics_current=i_el[rows])
 
     count = v_oc.size
-    out: list[SupplyPoint | None] = [None] * count
-    history: list[list[tuple[float, float]]] = [[] for _ in range(count)]
     v = v_oc.copy()
     active = v_oc > 0
-    for k in np.flatnonzero(~active):
-        out[k] = SupplyPoint(float(v_oc[k]), float(r[k]), 0.0, math.inf, (), False)
+    status = np.zeros(count, dtype=np.int8)  # 0: ran out of iterations (or never started), 1: collapsed, 2: converged
+    final_current = np.full(count, math.nan)
+    steps_rows, steps_v, steps_i = [], [], []  # each iteration's active rows and their (V_k, I_k)
     for _ in range(max_iterations):
         rows = np.flatnonzero(active)
         if rows.size == 0:
@@ -886,18 +885,41 @@ def loaded_supplies(open_circuit_voltage, internal_resistance, *, number_of_moto
         collapsed = ~(v_next > 0)
         converged = ~collapsed & (np.abs(v_next - v[rows]) <= tolerance * v_oc[rows])
         final = current(np.where(converged, v_next, 1.0), rows)
-        for j, k in enumerate(rows):
-            history[k].append((float(v_next[j]), float(i[j])))
-            if collapsed[j]:
-                out[k] = SupplyPoint(float(v_oc[k]), float(r[k]), 0.0, math.inf, tuple(history[k]), False)
-            elif converged[j]:
-                out[k] = SupplyPoint(float(v_oc[k]), float(r[k]), float(v_next[j]), float(final[j]),
-                                     tuple(history[k]), True)
+        steps_rows.append(rows)
+        steps_v.append(v_next)
+        steps_i.append(i)
+        status[rows[collapsed]] = 1
+        status[rows[converged]] = 2
+        final_current[rows[converged]] = final[converged]
         v[rows] = v_next
         active[rows[collapsed | converged]] = False
-    for k in np.flatnonzero(active):
-        out[k] = SupplyPoint(float(v_oc[k]), float(r[k]), float(v[k]), float(current(v[k:k + 1], [k])[0]),
-                             tuple(history[k]), False)
+    left = np.flatnonzero(active)
+    if left.size:
+        final_current[left] = current(v[left], left)
+
+    # Each pair's iterations in order: the iteration records sorted by pair (stable keeps the iteration order).
+    histories: list[tuple] = [()] * count
+    if steps_rows:
+        all_rows = np.concatenate(steps_rows)
+        order = np.argsort(all_rows, kind="stable")
+        pairs = list(zip(np.concatenate(steps_v)[order].tolist(), np.concatenate(steps_i)[order].tolist(),
+                         strict=True))
+        counts = np.bincount(all_rows, minlength=count).tolist()
+        start = 0
+        for k, n_steps in enumerate(counts):
+            if n_steps:
+                histories[k] = tuple(pairs[start:start + n_steps])
+                start += n_steps
+    out: list[SupplyPoint] = []
+    for k, (voc, resistance, state, voltage, amps, ran) in enumerate(zip(
+            v_oc.tolist(), r.tolist(), status.tolist(), v.tolist(), final_current.tolist(),
+            (v_oc > 0).tolist(), strict=True)):
+        if not ran:  # no open-circuit voltage: no iteration
+            out.append(SupplyPoint(voc, resistance, 0.0, math.inf, (), False))
+        elif state == 1:
+            out.append(SupplyPoint(voc, resistance, 0.0, math.inf, histories[k], False))
+        else:
+            out.append(SupplyPoint(voc, resistance, voltage, amps, histories[k], state == 2))
     return out
 
 
