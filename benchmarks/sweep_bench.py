@@ -4,7 +4,8 @@ Three workloads:
 
 * ``batch`` (issue 14 item 2): a 10,000-point grid sweep of drag + spring + battery + motor, serial, on the batched
   steps, as a ratio to the wall time of ``python -c "import numpy, scipy, pandas"`` measured in the same run
-  (target <= 10x), and the batch vs scalar per-point speed-up (the scalar path on a sample of the points);
+  (target <= 10x), the batch vs scalar per-point speed-up (the scalar path on a sample of the points), and the
+  output floor: what the start-up, the store and the results files of as many rows cost with no step computed;
 * ``spring``: the spring step and its power upstream (drag) over a friction x mass x flow-speed grid;
   also extrapolates (or with ``--full`` runs) the 10,000-point sweep;
 * ``design``: every registered step (with the simulation once it is registered), a small Monte Carlo
@@ -115,6 +116,38 @@ def _counting_fallbacks():
         batch._scalar = battery_batch.scalar_step = original
 
 
+def _output_floor(points: int, sample: int = 250) -> dict[str, float]:
+    """What the sweep's output alone costs for ``points`` rows, with no step computed: the package's start-up in a
+    fresh interpreter, then (in this process) storing the rows (one checksummed JSON line each, in chunks of 250
+    as the runner does), making the DataFrame and writing results.parquet and results.csv. The rows are those of a
+    real ``sample``-point sweep of the same spec (about 300 columns), repeated with new point ids."""
+    from inpipe_design.sweep.store import PointStore, rows_to_frame, write_results
+
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-c", "import inpipe_design.sweep.runner, inpipe_design.sweep.spec"], check=True)
+    startup = time.perf_counter() - start
+    folder = Path(tempfile.mkdtemp(prefix="sweep-bench-floor-"))
+    try:
+        real = run_sweep(_plan(_power_spec(sample)), folder / "sample").frame.to_dict("records")
+        rows = [{**real[k % len(real)], "point_id": f"floor-{k}", "point_index": k} for k in range(points)]
+        times = {"start-up (fresh interpreter, imports)": startup}
+        start = time.perf_counter()
+        with PointStore(folder / "store") as store:
+            for first in range(0, points, 250):
+                store.append(rows[first:first + 250])
+        times["store (checksummed JSON lines)"] = time.perf_counter() - start
+        start = time.perf_counter()
+        frame = rows_to_frame(rows)
+        times["rows -> DataFrame"] = time.perf_counter() - start
+        start = time.perf_counter()
+        write_results(frame, folder / "store")
+        times["results.parquet + results.csv"] = time.perf_counter() - start
+        times["columns"] = frame.shape[1]
+        return times
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
 def _batch_bench(points: int, scalar_points: int) -> dict[str, float]:
     """The batched grid sweep (serial) against the import baseline and the scalar path, measured in this run.
 
@@ -129,6 +162,7 @@ def _batch_bench(points: int, scalar_points: int) -> dict[str, float]:
     after_wall, after_cpu = _import_baseline()  # the load may change during the sweep: both ends
     base_wall, base_cpu = min(base_wall, after_wall), min(base_cpu, after_cpu)
     s_wall, s_cpu, s_points = _timed_sweep(_plan(_power_spec(scalar_points)), chunk_size=1)  # the scalar path
+    floor = _output_floor(evaluated)
     print(f"\nbatched steps (drag -> spring -> battery -> motor), {evaluated} grid points, serial")
     print(f"  import baseline (python -c 'import numpy, scipy, pandas'): wall {base_wall:.3f} s, cpu {base_cpu:.3f} s")
     print(f"  batched sweep: wall {wall:.2f} s = {wall / base_wall:.1f}x the baseline (target <= 10x); "
@@ -138,6 +172,12 @@ def _batch_bench(points: int, scalar_points: int) -> dict[str, float]:
           f"({s_points} points) -> speed-up {(s_cpu / s_points) / (cpu / evaluated):.1f}x "
           f"(wall: {wall / evaluated * 1e3:.3f} ms vs {s_wall / s_points * 1e3:.3f} ms, "
           f"{(s_wall / s_points) / (wall / evaluated):.1f}x)")
+    columns = floor.pop("columns")
+    total = sum(floor.values())
+    print(f"  the output alone, no step computed ({evaluated} rows x {columns} columns): {total:.2f} s = "
+          f"{total / base_wall:.1f}x the baseline ({total / wall:.0%} of the sweep)")
+    for name, seconds in floor.items():
+        print(f"    {name:<40} {seconds:6.2f} s  {seconds / base_wall:5.1f}x")
     return {"baseline_wall_s": base_wall, "baseline_cpu_s": base_cpu, "sweep_wall_s": wall, "sweep_cpu_s": cpu,
             "ratio_wall": wall / base_wall, "ratio_cpu": cpu / base_cpu,
             "speedup_cpu": (s_cpu / s_points) / (cpu / evaluated)}

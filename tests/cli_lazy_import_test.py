@@ -104,3 +104,25 @@ def test_a_mistyped_command_suggests_the_right_one():
     result = CliRunner().invoke(cli_main.app, ["sprng"])
     assert result.exit_code == 2
     assert "spring" in result.output
+
+
+#: What a sweep of the algebraic steps never needs: the simulation's, the controllers' and the statistics' libraries
+#: (about 0.9 s of start-up, imported through the step registry before the registry deferred them).
+NOT_FOR_ALGEBRAIC_SWEEPS = ("sympy", "matplotlib", "dask", "scipy.signal", "scipy.integrate", "scipy.linalg",
+                            "scipy.stats", "scipy.optimize")
+
+
+def test_a_sweep_of_the_algebraic_steps_loads_no_simulation_or_control_library(tmp_path, paper_path):
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(f"base: {paper_path}\nsteps: [motor]\ngrid:\n  robot.mass: {{values: ['1.6 kg', '2.4 kg']}}\n",
+                    encoding="utf-8")
+    def sweep(out: str) -> str:
+        return ("import inpipe_design.cli.sweep_cmd\n"
+                "from inpipe_design.sweep.runner import run_sweep\n"
+                "from inpipe_design.sweep.spec import load_sweep_spec\n"
+                f"outcome = run_sweep(load_sweep_spec({str(spec)!r}), {str(tmp_path / out)!r})\n"
+                "assert outcome.frame['feasible'].all(), outcome.frame['error'].tolist()\n")
+
+    _loaded_after(sweep("first"), tmp_path)  # builds the units cache (pint, which imports dask, runs only then)
+    loaded = _loaded_after(sweep("second"), tmp_path)
+    assert [name for name in NOT_FOR_ALGEBRAIC_SWEEPS if name in loaded] == []

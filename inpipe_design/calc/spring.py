@@ -16,7 +16,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from inpipe_design.calc.constants import STANDARD_GRAVITY
 from inpipe_design.calc.geometry import (
@@ -224,7 +223,7 @@ def stiffness_required(radius_min, radius_max, top_wheel_normal_force, traction_
     hi = radii[min(best + 1, grid_points - 1)]
     best_radius, best_value = float(radii[best]), float(values[best])
     if hi > lo:
-        res = minimize_scalar(
+        res = _minimize_scalar()(
             lambda h: -float(stiffness_required_at(h, _at(top_wheel_normal_force, h), _at(traction_per_wheel, h),
                                                    arm)),
             bounds=(lo, hi), method="bounded", options={"xatol": rtol * (radius_max - radius_min)},
@@ -358,6 +357,14 @@ def rolling_margin(pipe_radius, stiffness, traction_per_wheel, friction_coeffici
     )
     return friction_coefficient * available / traction_per_wheel
 
+
+
+def _minimize_scalar():
+    """``scipy.optimize.minimize_scalar``, imported on first use (scipy.optimize is about 0.4 s of start-up; the
+    batched spring step searches with ``calc.search`` instead)."""
+    from scipy.optimize import minimize_scalar
+
+    return minimize_scalar
 
 @dataclass
 class SpringCurve:
@@ -672,7 +679,7 @@ def characterize_spring(*, traction_per_wheel: float | None = None, friction_coe
                         f_curve.copy(), press_curve)
 
     # Rolling margin minimized over the range: grid then refine (margin is smooth in H).
-    res = minimize_scalar(
+    res = _minimize_scalar()(
         lambda h: float(rolling_margin(h, k, _at(traction_of, h), friction_coefficient, mass, inclination, arm)),
         bounds=(radius_min, radius_max), method="bounded",
         options={"xatol": 1e-6 * (radius_max - radius_min)},
@@ -696,7 +703,7 @@ def characterize_spring(*, traction_per_wheel: float | None = None, friction_coe
         # The largest traction, refined between the grid neighbours of the grid maximum.
         lo, hi = float(radii[max(i_sizing - 1, 0)]), float(radii[min(i_sizing + 1, radii.size - 1)])
         if hi > lo:
-            res = minimize_scalar(lambda h: -float(traction_of(h)), bounds=(lo, hi), method="bounded",
+            res = _minimize_scalar()(lambda h: -float(traction_of(h)), bounds=(lo, hi), method="bounded",
                                   options={"xatol": 1e-9 * (radius_max - radius_min)})
             if res.success and -res.fun > f_sizing:
                 h_sizing, f_sizing = float(res.x), float(-res.fun)

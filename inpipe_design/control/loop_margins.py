@@ -18,7 +18,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 __all__ = ["LoopMargins", "loop_margins"]
 
@@ -98,6 +97,8 @@ def _crossings(values: np.ndarray) -> np.ndarray:
 def _phase_crossovers(response, grid: np.ndarray, values: np.ndarray, real_at_end: bool) -> list[float]:
     """Frequencies where L is real: the refined sign changes of Im L, w = 0 when L(0) is finite, and the
     upper end of the band when ``real_at_end`` (a sampled loop is real at the Nyquist frequency)."""
+    from scipy.optimize import brentq  # on first use: scipy.optimize is about 0.4 s of start-up
+
     found = [brentq(lambda x: response(x).imag, grid[i], grid[i + 1], xtol=1e-12, rtol=1e-12)
              for i in _crossings(values.imag)]
     if real_at_end:
@@ -139,6 +140,8 @@ def loop_margins(response: Callable[[float], complex], w_min: float, w_max: floa
     LoopMargins
         Phase margin, gain margins and their frequencies (Nyquist definition).
     """
+    from scipy.optimize import brentq  # on first use: scipy.optimize is about 0.4 s of start-up
+
     grid = np.geomspace(w_min, w_max, points)
     values = (np.asarray(response_grid(grid), complex) if response_grid is not None
               else np.array([response(w) for w in grid]))

@@ -32,7 +32,6 @@ from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
-import scipy.signal
 
 from inpipe_design.calc.steps import CalcStep
 from inpipe_design.control.loop_margins import LoopMargins, loop_margins
@@ -468,9 +467,17 @@ def design_wheel_pid(drive: WheelDrive, *, bandwidth: float, damping: float, sam
                      steps=steps)
 
 
+def _signal():
+    """``scipy.signal``, imported on first use: about 0.6 s of start-up that only the PID step needs (a sweep of the
+    algebraic steps imports this module through the step registry)."""
+    import scipy.signal
+
+    return scipy.signal
+
+
 def _discrete_plant(drive: WheelDrive, step: float):
     A, B, C, D = drive.state_space()
-    Ad, Bd, Cd, Dd, _ = scipy.signal.cont2discrete((A, B, C, D), step, method="zoh")
+    Ad, Bd, Cd, Dd, _ = _signal().cont2discrete((A, B, C, D), step, method="zoh")
     return Ad, Bd, Cd, Dd
 
 
@@ -518,7 +525,7 @@ def simulate_speed_step(design: PidDesign, reference: float, duration: float, *,
     # The load torque enters the speed equation like a voltage through the same ZOH map.
     load_input = np.zeros((A.shape[0], 1))
     load_input[-1, 0] = -1.0 / drive.reflected_inertia
-    _, Ld, _, _, _ = scipy.signal.cont2discrete((A, load_input, Cd, np.zeros((1, 1))), h, method="zoh")
+    _, Ld, _, _, _ = _signal().cont2discrete((A, load_input, Cd, np.zeros((1, 1))), h, method="zoh")
     samples = int(round(duration / gains.sample_time))
     x = np.zeros(A.shape[0])
     pid = DiscretePid(gains)
@@ -600,7 +607,7 @@ def discrete_loop_margins(design: PidDesign, computation_delay: int = 0) -> Loop
     F, G = delay_augmented(Ad, Bd, delay)
     Cxi = np.zeros((1, F.shape[0]))
     Cxi[0, :n] = Cd[0]
-    Ac, Bc, Cc, Dc = scipy.signal.tf2ss(num_c, den_c)
+    Ac, Bc, Cc, Dc = _signal().tf2ss(num_c, den_c)
 
     def eigenvalues(k):
         top = np.hstack([F - k * G @ Dc @ Cxi, k * G @ Cc])

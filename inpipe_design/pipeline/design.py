@@ -9,6 +9,7 @@ not redo the symbolic work.
 from __future__ import annotations
 
 import hashlib
+import importlib
 import json
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
@@ -17,14 +18,11 @@ from inpipe_design.config.loader import config_to_si_dict
 from inpipe_design.config.schema import DesignConfig
 from inpipe_design.pipeline.battery import BATTERY_CONFIG_KEYS, run_battery
 from inpipe_design.pipeline.drag import DRAG_CONFIG_KEYS, run_drag
-from inpipe_design.pipeline.dynamics import DYNAMICS_CONFIG_KEYS, run_dynamics
-from inpipe_design.pipeline.lqr import run_lqr
 from inpipe_design.pipeline.motor import MOTOR_CONFIG_KEYS, run_motor
 from inpipe_design.pipeline.pid import run_pid
-from inpipe_design.pipeline.region import REGION_CONFIG_KEYS, run_region
 from inpipe_design.pipeline.result import StepResult
-from inpipe_design.pipeline.simulate import SIMULATE_CONFIG_KEYS, run_simulate
 from inpipe_design.pipeline.spring import run_spring
+from inpipe_design.pipeline.step_keys import DYNAMICS_CONFIG_KEYS, REGION_CONFIG_KEYS, SIMULATE_CONFIG_KEYS
 
 __all__ = ["StepSpec", "STEPS", "STEP_ORDER", "EXTRA_STEPS", "all_steps", "step_spec", "run_step", "run_until",
            "step_cache_key",
@@ -56,6 +54,26 @@ class StepSpec:
             node = getattr(node, part, None)
         return bool(node)
 
+
+@dataclass(frozen=True)
+class DeferredRun:
+    """A step's run function, imported from its module on the first call.
+
+    The dynamics, LQR, simulation and region modules import sympy's generated model, scipy.linalg and
+    scipy.integrate (about 0.4 s of start-up); a sweep or a command of the algebraic steps never calls them.
+    """
+
+    module: str
+    function: str
+
+    def __call__(self, *args, **kwargs) -> StepResult:
+        return getattr(importlib.import_module(self.module), self.function)(*args, **kwargs)
+
+
+run_dynamics = DeferredRun("inpipe_design.pipeline.dynamics", "run_dynamics")
+run_lqr = DeferredRun("inpipe_design.pipeline.lqr", "run_lqr")
+run_simulate = DeferredRun("inpipe_design.pipeline.simulate", "run_simulate")
+run_region = DeferredRun("inpipe_design.pipeline.region", "run_region")
 
 STEPS: list[StepSpec] = [
     StepSpec("drag", run_drag, needs=(), config_keys=DRAG_CONFIG_KEYS,

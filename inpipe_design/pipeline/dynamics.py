@@ -27,12 +27,12 @@ from inpipe_design.errors import ConfigError
 from inpipe_design.pipeline.geometry import arm_geometry
 from inpipe_design.pipeline.motor import MotorSelection
 from inpipe_design.pipeline.result import StepResult
+from inpipe_design.pipeline.step_keys import DYNAMICS_CONFIG_KEYS
 from inpipe_design.verify.dynamics import dynamics_margins
 
 __all__ = ["DYNAMICS_CONFIG_KEYS", "DynamicsResult", "anchor_map", "model_parameters", "wheel_damping", "run_dynamics",
            "radius_sweep"]
 
-DYNAMICS_CONFIG_KEYS = ("pipe", "robot", "spring", "motor", "dynamics")
 
 
 @dataclass

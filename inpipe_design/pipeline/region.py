@@ -26,6 +26,7 @@ from inpipe_design.pipeline.dynamics import DynamicsResult
 from inpipe_design.pipeline.motor import motor_driver
 from inpipe_design.pipeline.result import StepResult
 from inpipe_design.pipeline.simulate import build_setup
+from inpipe_design.pipeline.step_keys import REGION_CONFIG_KEYS
 from inpipe_design.sim.batch import batch_metrics
 from inpipe_design.sim.closed_loop import RunBatch, SimSetup, simulate_batch
 from inpipe_design.sim.metrics import RunMetrics
@@ -45,8 +46,6 @@ from inpipe_design.verify.simulate import scenario_margins
 __all__ = ["REGION_CONFIG_KEYS", "RegionPoint", "RegionMap", "RegionResult", "region_grid", "experiment_tilts",
            "map_velocity", "map_velocities", "run_region"]
 
-REGION_CONFIG_KEYS = ("control", "sensors", "criteria", "simulation", "pipe", "flow", "drag", "motor", "robot",
-                      "region", "scenarios")
 _EXPERIMENT = re.compile(r"exp-\d+")
 
 

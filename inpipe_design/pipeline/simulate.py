@@ -31,6 +31,7 @@ from inpipe_design.pipeline.dynamics import DynamicsResult
 from inpipe_design.pipeline.geometry import arm_geometry
 from inpipe_design.pipeline.motor import driver_summary, motor_driver
 from inpipe_design.pipeline.result import StepResult
+from inpipe_design.pipeline.step_keys import SIMULATE_CONFIG_KEYS
 from inpipe_design.pipeline.supply import SUPPLIES, supply_label
 from inpipe_design.sim.closed_loop import (
     BatchTrace,
@@ -51,8 +52,6 @@ __all__ = ["SIMULATE_CONFIG_KEYS", "ScenarioGroup", "scenario_groups",
            "DragAtRadius", "run_simulate", "simulate_scenarios", "sensors_section", "supply_limits",
            "pulses_per_wheel_turn"]
 
-SIMULATE_CONFIG_KEYS = ("control", "sensors", "scenarios", "criteria", "simulation", "pipe", "flow", "drag", "motor",
-                        "robot")
 
 
 @dataclass

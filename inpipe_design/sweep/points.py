@@ -14,8 +14,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.special import ndtri
-from scipy.stats import qmc
 
 from inpipe_design.pipeline.cache import code_fingerprint
 from inpipe_design.sweep.spec import MonteCarloPlan, SweepPlan, VaryPlan
@@ -53,6 +51,8 @@ def inverse_cdf(vary: VaryPlan, u: np.ndarray) -> np.ndarray:
     p = vary.params
     if vary.distribution == "uniform":
         return p["low"] + (p["high"] - p["low"]) * u
+    from scipy.special import ndtri  # on first use (Monte Carlo draws only)
+
     z = ndtri(u)
     if vary.distribution == "normal":
         return p["mean"] + p["std"] * z
@@ -64,6 +64,8 @@ def draw_samples(mc: MonteCarloPlan) -> np.ndarray:
     rng = np.random.default_rng(mc.seed)
     dims = len(mc.vary)
     if mc.method == "latin_hypercube":
+        from scipy.stats import qmc  # on first use: scipy.stats is about 0.3 s of start-up
+
         u = qmc.LatinHypercube(d=dims, rng=rng).random(mc.samples)
     else:
         u = rng.random((mc.samples, dims))

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from inpipe_design.control.loop_margins import LoopMargins
-from inpipe_design.control.lqr import LqrDesign
 from inpipe_design.verify.margins import Margin, at_least, at_most
+
+if TYPE_CHECKING:  # an annotation only: control.lqr imports scipy.linalg, which the PID margins never need
+    from inpipe_design.control.lqr import LqrDesign
 
 __all__ = ["lqr_margins", "pid_margins"]
 

@@ -11,7 +11,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from scipy.stats import norm, spearmanr
 
 from inpipe_design.verify.margins import margin_column, margin_name_of_column
 
@@ -36,6 +35,8 @@ def wilson_interval(successes: int, trials: int, confidence: float = 0.95) -> tu
     """
     if trials <= 0:
         return (0.0, 1.0)
+    from scipy.stats import norm  # on first use: scipy.stats is about 0.3 s of start-up
+
     z = float(norm.ppf(0.5 + confidence / 2.0))
     p = successes / trials
     denominator = 1.0 + z * z / trials
@@ -118,6 +119,8 @@ def margin_drivers(frame: pd.DataFrame, *, only_failing: bool = True) -> list[Ma
             if keep.sum() < 3 or np.ptp(x[keep]) == 0 or np.ptp(y[keep]) == 0:
                 correlations[column] = math.nan
                 continue
+            from scipy.stats import spearmanr  # on first use
+
             correlations[column] = float(spearmanr(x[keep], y[keep]).statistic)
         ranked = [(abs(v), k) for k, v in correlations.items() if not math.isnan(v)]
         driver = max(ranked)[1] if ranked else None
