@@ -119,7 +119,11 @@ _BASE: list[tuple[dict, DesignConfig | None]] = []
 
 
 def _base_config(base_si: dict) -> DesignConfig | None:
-    """The base design of a sweep, validated once (per process) and kept while its sweep runs."""
+    """The base design of a sweep, validated once (per process) and kept while its sweep runs.
+
+    Keyed by the tree's identity: a resolved tree is never changed in place (a plan that changes the base, such as
+    the optimizer's repair rounds, makes a new tree), and the cache holds the tree, so its identity is not reused.
+    """
     if _BASE and _BASE[0][0] is base_si:
         return _BASE[0][1]
     try:
