@@ -8,6 +8,7 @@ a section the next point changes.
 
 from __future__ import annotations
 
+import dataclasses
 import textwrap
 
 import pytest
@@ -28,7 +29,7 @@ SPEC = """
     """
 
 #: (key, a valid SI value range) of the inputs drawn: a top section, a nested one, a section with a cross-field
-#: check (pipe.radius_min < pipe.radius_max), a list item (a scenario), and a section the base design leaves out.
+#: check (pipe.radius_min < pipe.radius_max), a list item (a scenario) and a scalar the base sets (the stiffness).
 KEYS = {
     "robot.mass": (0.5, 5.0),
     "robot.arm.length": (0.03, 0.09),
@@ -81,6 +82,21 @@ def test_an_out_of_range_value_has_the_whole_tree_error(context):
         with pytest.raises(ValidationError) as got:
             point_config(context, _point(1, inputs))
         assert got.value.errors(include_context=False) == expected.value.errors(include_context=False)
+
+
+def test_a_section_the_base_leaves_out_is_validated_from_the_point_alone(context):
+    # The bundled design has every section; without its pins, a point's pin diameter builds the section from
+    # nothing, and the missing pin length is the whole-tree validation's error too.
+    base_si = {key: value for key, value in context.base_si.items() if key != "pins"}
+    without_pins = dataclasses.replace(context, base_si=base_si)
+    assert point_config(without_pins, _point(0, {"robot.mass": 2.2})).pins is None
+    inputs = {"pins.diameter": 0.005}
+    with pytest.raises(ValidationError) as expected:
+        DesignConfig.model_validate(_with_inputs(base_si, inputs), context={"si": True})
+    with pytest.raises(ValidationError) as got:
+        point_config(without_pins, _point(1, inputs))
+    assert got.value.errors(include_context=False) == expected.value.errors(include_context=False)
+    assert [e["loc"] for e in got.value.errors()] == [("pins", "length")]
 
 
 def test_points_share_only_the_sections_they_leave_alone(context):

@@ -253,7 +253,7 @@ def temperature_capacity_fraction(temperature, fraction_at_0C):
         Capacity fraction f_T in [0, 1] [-], shaped like ``temperature``.
     """
     drop = (1.0 - fraction_at_0C) * (_REFERENCE_TEMPERATURE - np.asarray(temperature, dtype=float)) / 25.0
-    return np.minimum(np.maximum(1.0 - drop, 0.0), 1.0)  # = np.clip, without its dispatch (~30 us a call)
+    return np.minimum(np.maximum(1.0 - drop, 0.0), 1.0)  # = np.clip, without its dispatch overhead on scalars
 
 
 def discharge_time(pack: BatteryPack, current, temperature, depth_of_discharge=None):

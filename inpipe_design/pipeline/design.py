@@ -59,7 +59,7 @@ class StepSpec:
 class DeferredRun:
     """A step's run function, imported from its module on the first call.
 
-    The dynamics, LQR, simulation and region modules import sympy's generated model, scipy.linalg and
+    The dynamics, LQR, simulation and region modules import the closed-loop simulation, scipy.linalg and
     scipy.integrate (about 0.4 s of start-up); a sweep or a command of the algebraic steps never calls them.
     """
 
