@@ -4,6 +4,9 @@ Expected values: the paper's design passes (the paper built it); a 10 kN/m sprin
 paper design's 42 kN/m) fails ``spring.stiffness``; a battery case of 40 mm cannot hold the 15 A h
 pack that eq 18 asks for at 3 h (the paper's pack needs the 110 mm case), so ``battery.duration``
 fails. The margins each file must report are the ones each step gives on its own (``run_until``).
+
+The behaviours run on the contract design (tests/conftest.py: the bundled design with two 2-second scenarios and
+no region map); one end-to-end test runs the bundled design itself (slow tier).
 """
 
 from __future__ import annotations
@@ -14,21 +17,15 @@ from pathlib import Path
 
 import pytest
 import yaml
-from design_support import shared_cache_folder, steps_alone
+from design_support import steps_alone
 
 from inpipe_design.pipeline import design as registry
 
 
-@pytest.fixture(scope="module")
-def module_cache(tmp_path_factory) -> Path:
-    """The cache folder shared with the design and report tests of the session."""
-    return shared_cache_folder(tmp_path_factory)
-
-
-@pytest.fixture(autouse=True)
-def shared_cache(module_cache, monkeypatch) -> Path:
-    monkeypatch.setenv("INPIPE_CACHE_DIR", str(module_cache))
-    return module_cache
+@pytest.fixture
+def cli(shared_cli, contract_design_run, contract_steps):
+    """Every test runs on the session's shared step cache, with the contract design's chain already in it."""
+    return shared_cli
 
 
 
@@ -50,6 +47,7 @@ def _cases(suite: ET.Element) -> dict[str, ET.Element]:
     return {case.get("name"): case for case in suite.findall("testcase")}
 
 
+@pytest.mark.slow
 def test_paper_design_passes_with_one_junit_case_per_margin(cli, tmp_path, paper_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     junit = tmp_path / "out" / "junit.xml"
@@ -74,19 +72,19 @@ def test_paper_design_passes_with_one_junit_case_per_margin(cli, tmp_path, paper
     assert not (tmp_path / "reports").exists()  # the gate writes no report
 
 
-def test_weak_spring_fails_with_exit_1_and_a_junit_failure(cli, tmp_path, paper_path):
-    weak = _variant(tmp_path, paper_path, "weak-spring", "spring", "stiffness", "10 kN/m")
+def test_weak_spring_fails_with_exit_1_and_a_junit_failure(cli, tmp_path, contract_design):
+    weak = _variant(tmp_path, contract_design, "weak-spring", "spring", "stiffness", "10 kN/m")
     junit = tmp_path / "junit.xml"
-    result = cli("check", paper_path, weak, "--junit", junit)
+    result = cli("check", contract_design, weak, "--junit", junit)
     assert result.exit_code == 1, result.output
     assert "weak-spring:spring.stiffness" in result.stderr
     root = ET.parse(junit).getroot()
     suites = {suite.get("name"): suite for suite in root.findall("testsuite")}
-    assert set(suites) == {"paper-robot", "weak-spring"}
+    assert set(suites) == {"contract-robot", "weak-spring"}
     weak_cases = _cases(suites["weak-spring"])
     printed = json.loads(cli("check", weak, "--json").stdout)["designs"][0]  # the same run, from the cache
     assert list(weak_cases) == [m["name"] for m in printed["margins"]]
-    spring_names = [m.name for m in steps_alone(paper_path)["spring"].margins]
+    spring_names = [m.name for m in steps_alone(contract_design)["spring"].margins]
     assert [name for name in weak_cases if name.startswith("spring.")] == spring_names
     failure = weak_cases["spring.stiffness"].find("failure")
     assert failure is not None and failure.get("type") == "margin"
@@ -95,57 +93,57 @@ def test_weak_spring_fails_with_exit_1_and_a_junit_failure(cli, tmp_path, paper_
     failures = [name for name, case in weak_cases.items() if case.find("failure") is not None]
     assert failures == printed["failed_margins"]
     assert suites["weak-spring"].get("failures") == str(len(failures))
-    paper_failures = [m.name for step in steps_alone(paper_path).values() for m in step.margins if not m.passed]
+    paper_failures = [m.name for step in steps_alone(contract_design).values() for m in step.margins if not m.passed]
     assert int(root.get("failures")) == len(failures) + len(paper_failures)
 
 
 @pytest.mark.skipif("battery" not in registry.STEP_ORDER, reason="needs the battery step")
-def test_too_small_battery_fails_battery_duration(cli, tmp_path, paper_path):
-    result = cli("check", paper_path, "--set", "battery.case_length=40 mm", "--json")
+def test_too_small_battery_fails_battery_duration(cli, tmp_path, contract_design):
+    result = cli("check", contract_design, "--set", "battery.case_length=40 mm", "--json")
     assert result.exit_code == 1, result.output
     document = json.loads(result.stdout)
-    assert "paper-robot:battery.duration" in document["failed_margins"]
+    assert "contract-robot:battery.duration" in document["failed_margins"]
     margin = next(m for m in document["designs"][0]["margins"] if m["name"] == "battery.duration")
     limit_h = margin["limit"] if margin["unit"] == "h" else margin["limit"] / 3600.0
     assert limit_h == pytest.approx(3.0)  # the paper's 3 h target
     assert margin["value"] < margin["limit"]
 
 
-def test_bad_file_exits_2_but_the_others_are_still_checked(cli, tmp_path, paper_path):
+def test_bad_file_exits_2_but_the_others_are_still_checked(cli, tmp_path, contract_design):
     broken = tmp_path / "broken.yaml"
     broken.write_text("name: broken\npipe: [not, a, mapping]\n", encoding="utf-8")
     missing = tmp_path / "missing.yaml"
     junit = tmp_path / "junit.xml"
-    result = cli("check", broken, paper_path, missing, "--junit", junit)
+    result = cli("check", broken, contract_design, missing, "--junit", junit)
     assert result.exit_code == 2
     assert "Traceback" not in result.output
     root = ET.parse(junit).getroot()
     suites = root.findall("testsuite")
-    assert [s.get("name") for s in suites] == ["broken", "paper-robot", "missing"]
+    assert [s.get("name") for s in suites] == ["broken", "contract-robot", "missing"]
     for suite in (suites[0], suites[2]):
         error = suite.find("testcase/error")
         assert error is not None and error.get("type") == "bad input"
-    assert len(_cases(suites[1])) == len(_expected_margins(paper_path))
+    assert len(_cases(suites[1])) == len(_expected_margins(contract_design))
     assert root.get("errors") == "2"
 
 
-def test_json_document(cli, tmp_path, paper_path):
-    result = cli("check", paper_path, "--set", "spring.stiffness=10 kN/m", "--json")
+def test_json_document(cli, tmp_path, contract_design):
+    result = cli("check", contract_design, "--set", "spring.stiffness=10 kN/m", "--json")
     assert result.exit_code == 1
     document = json.loads(result.stdout)
     assert document["passed"] is False and document["exit_code"] == 1
     (entry,) = document["designs"]
-    assert entry["design"] == "paper-robot" and entry["error"] is None
-    spring_names = [m.name for m in steps_alone(paper_path)["spring"].margins]
+    assert entry["design"] == "contract-robot" and entry["error"] is None
+    spring_names = [m.name for m in steps_alone(contract_design)["spring"].margins]
     assert [m["name"] for m in entry["margins"] if m["step"] == "spring"] == spring_names
     assert {m["step"] for m in entry["margins"]} <= {spec.name for spec in registry.all_steps()}
     assert "spring.stiffness" in entry["failed_margins"]
-    assert "paper-robot:spring.stiffness" in document["failed_margins"]
+    assert "contract-robot:spring.stiffness" in document["failed_margins"]
 
 
-def test_check_uses_the_step_cache(cli, tmp_path, paper_path):
-    first = json.loads(cli("check", paper_path, "--json").stdout)
-    second = json.loads(cli("check", paper_path, "--json").stdout)
+def test_check_uses_the_step_cache(cli, tmp_path, contract_design):
+    first = json.loads(cli("check", contract_design, "--json").stdout)
+    second = json.loads(cli("check", contract_design, "--json").stdout)
     assert first["designs"][0]["margins"] == second["designs"][0]["margins"]
     assert all(second["designs"][0]["cache_hits"].values())
 

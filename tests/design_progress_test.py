@@ -8,7 +8,7 @@ import io
 from pathlib import Path
 
 import pytest
-from design_support import ProgressRecorder, steps_alone
+from design_support import ProgressRecorder
 from rich.console import Console
 
 from inpipe_design.cli.design_cmd import SimulationBar, simulation_progress
@@ -36,8 +36,8 @@ def test_bar_only_on_a_terminal_and_not_quiet():
     assert simulation_progress(quiet=False, as_json=False, stdout=_Stream(False)) is None
 
 
-def test_the_simulate_step_reports_simulated_time_per_batch():
-    done = steps_alone(PAPER)
+def test_the_simulate_step_reports_simulated_time_per_batch(paper_upstream):
+    done = paper_upstream
     # one process: a stage per batch (side by side, tests/sim_parallel_test.py, the batches share one stage)
     config = load_config(PAPER, ["simulation.workers=1"])
     scenarios = [Scenario(name="a", phi0="-2 deg", psi0="1 deg", velocity="0.1 m/s", duration="0.3 s"),

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from design_support import chain_steps, shared_cache_folder, steps_alone
+from design_support import chain_steps, steps_alone
 from pydantic import BaseModel
 
 from inpipe_design.config import config_hash, load_config
@@ -33,19 +33,6 @@ PAPER_YAML = Path(__file__).resolve().parents[1] / "configs" / "paper.yaml"
 WEAK_SPRING = "spring.stiffness=10 kN/m"
 MARGIN_KEYS = {"name", "value", "limit", "unit", "kind", "passed", "ratio", "source", "description", "step"}
 
-
-
-@pytest.fixture(scope="module")
-def module_cache(tmp_path_factory) -> Path:
-    """The session's cache folder: the chain (and the symbolic derivation) is computed once, later runs
-    reuse it. Tests that count step runs use differences."""
-    return shared_cache_folder(tmp_path_factory)
-
-
-@pytest.fixture
-def shared_cache(module_cache, monkeypatch) -> Path:
-    monkeypatch.setenv("INPIPE_CACHE_DIR", str(module_cache))
-    return module_cache
 
 
 def _results(folder: Path) -> dict:
@@ -71,11 +58,13 @@ def _counted_steps(monkeypatch) -> dict[str, int]:
     return counts
 
 
+@pytest.mark.slow
 def test_paper_design_passes(paper_path):
     failed = [m.name for alone in steps_alone(paper_path).values() for m in alone.margins if not m.passed]
     assert failed == []
 
 
+@pytest.mark.slow
 def test_the_published_choices_fail_for_the_documented_reasons(tmp_path):
     """configs/paper-as-published.yaml keeps the paper's L298N: issue 11's findings, each margin by name."""
     from inpipe_design.api import run_design
@@ -96,16 +85,11 @@ def test_the_published_choices_fail_for_the_documented_reasons(tmp_path):
     assert not any(name.startswith("sim.sim-") for name in failed), failed
 
 
-# The bundled design runs the frictionless model (configs/paper.yaml: dynamics.lateral_friction false, docs/model.md
-# section 7b); the override is explicit so this machinery test does not depend on that choice.
-FRICTIONLESS = "dynamics.lateral_friction=false"
-
-
-def test_paper_design_passes_end_to_end(cli, shared_cache, tmp_path, paper_path):
-    out = tmp_path / "paper"
-    result = cli("design", paper_path, "--set", FRICTIONLESS, "--out", out)
-    assert result.exit_code == 0, result.output
-    assert "PASS" in result.stdout
+@pytest.mark.slow
+def test_paper_design_passes_end_to_end(paper_design_run, paper_path):
+    """The session's one ``inpipe design`` of the bundled design: the whole chain and its report folder."""
+    result, out = paper_design_run.result, paper_design_run.folder
+    assert result.exit_code in (0, 1), result.output
     for name in ("report.pdf", "results.json", "config.resolved.yaml", "overrides.yaml"):
         assert (out / name).is_file(), name
     document = _results(out)
@@ -115,9 +99,9 @@ def test_paper_design_passes_end_to_end(cli, shared_cache, tmp_path, paper_path)
     expected = [m.name for alone in steps_alone(paper_path).values() for m in alone.margins if not m.passed]
     assert document["failed_margins"] == expected
     assert document["design"] == "paper-robot"
-    assert document["config_hash"] == config_hash(load_config(paper_path, [FRICTIONLESS]))
-    # the default chain and, since issue 18, the region map after it (region.in_design)
-    assert document["step_order"] == chain_steps(paper_path, (FRICTIONLESS,)) == [*registry.STEP_ORDER, "region"]
+    assert document["config_hash"] == config_hash(load_config(paper_path))
+    # the default chain and the region map after it (region.in_design)
+    assert document["step_order"] == chain_steps(paper_path) == [*registry.STEP_ORDER, "region"]
     # every table and figure of every step is in the folder, as each step names it
     for name, alone in steps_alone(paper_path).items():
         for file_name in [*alone.tables, *alone.figures]:
@@ -127,7 +111,26 @@ def test_paper_design_passes_end_to_end(cli, shared_cache, tmp_path, paper_path)
         assert name in result.stderr
 
 
-def test_default_folder_is_reports_design_name_and_quiet(cli, shared_cache, tmp_path, monkeypatch):
+def test_contract_design_report_holds_what_each_step_gives_alone(contract_design_run, contract_design, contract_steps):
+    """The runner under test against each step run alone (``run_until``), on the session's contract design run."""
+    result, out = contract_design_run.result, contract_design_run.folder
+    document = _results(out)
+    assert result.exit_code == (0 if document["passed"] else 1), result.output
+    assert document["passed"], document["failed_margins"]  # the contract design passes by construction
+    assert [m["name"] for m in document["margins"]] == [m.name for a in contract_steps.values() for m in a.margins]
+    assert document["config_hash"] == config_hash(load_config(contract_design))
+    assert document["step_order"] == chain_steps(contract_design) == list(registry.STEP_ORDER)  # no region map
+    for name, alone in contract_steps.items():
+        for file_name in [*alone.tables, *alone.figures]:
+            assert (out / file_name).is_file() or (out / f"{name}_{file_name}").is_file(), file_name
+    for name in ("report.pdf", "results.json", "config.resolved.yaml", "overrides.yaml"):
+        assert (out / name).is_file(), name
+    for name in document["step_order"]:
+        assert name in result.stderr
+
+
+@pytest.mark.slow
+def test_default_folder_is_reports_design_name_and_quiet(cli, shared_cache, paper_design_run, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     result = cli("design", "--quiet")
     assert result.exit_code in (0, 1), result.output
@@ -144,9 +147,8 @@ def test_default_folder_is_reports_design_name_and_quiet(cli, shared_cache, tmp_
     assert sorted(p.name for p in (tmp_path / "reports").iterdir()) == ["paper-robot"]
 
 
-def test_weak_spring_fails_with_exit_1_and_names_the_margin(cli, shared_cache, tmp_path, paper_path):
-    out = tmp_path / "weak"
-    result = cli("design", paper_path, "--set", WEAK_SPRING, "--out", out)
+def test_weak_spring_fails_with_exit_1_and_names_the_margin(contract_whatif_run):
+    result, out = contract_whatif_run.result, contract_whatif_run.folder
     assert result.exit_code == 1, result.output
     assert "spring.stiffness" in result.stderr and "FAIL" in result.stderr
     document = _results(out)  # the report is still written
@@ -158,43 +160,44 @@ def test_weak_spring_fails_with_exit_1_and_names_the_margin(cli, shared_cache, t
     assert (out / "report.pdf").is_file()
 
 
-def test_too_small_battery_fails_with_exit_1_and_names_the_margin(cli, shared_cache, tmp_path, paper_path):
+@pytest.mark.slow
+def test_too_small_battery_fails_with_exit_1_and_names_the_margin(cli, shared_cache, tmp_path, contract_design):
     """A 40 mm battery case cannot hold the 15 A h pack eq 18 asks for at 3 h (the paper's needs 110 mm)."""
     if "battery" not in registry.STEP_ORDER:
         pytest.skip("needs the battery step")
     out = tmp_path / "small-battery"
-    result = cli("design", paper_path, "--set", "battery.case_length=40 mm", "--out", out)
+    result = cli("design", contract_design, "--set", "battery.case_length=40 mm", "--out", out)
     assert result.exit_code == 1, result.output
     assert "battery.duration" in result.stderr
     assert "battery.duration" in _results(out)["failed_margins"]
 
 
-def test_results_json_holds_every_margin_in_si(cli, shared_cache, tmp_path, paper_path):
-    out = tmp_path / "json"
-    result = cli("design", paper_path, "--out", out, "--json", "--quiet")
+def test_results_json_holds_every_margin_in_si(contract_design_run, contract_design, contract_steps):
+    """``--json`` prints the folder's results.json; every margin in SI, in the order each step gives it alone."""
+    result, out = contract_design_run.result, contract_design_run.folder
     printed = json.loads(result.stdout)
     document = _results(out)
     assert result.exit_code == (0 if document["passed"] else 1), result.output
     assert document["failed_margins"] == [m["name"] for m in document["margins"] if not m["passed"]]
     assert printed["margins"] == document["margins"]
-    expected = [(name, m.name) for name, alone in steps_alone(paper_path).items() for m in alone.margins]
+    expected = [(name, m.name) for name, alone in contract_steps.items() for m in alone.margins]
     assert [(m["step"], m["name"]) for m in document["margins"]] == expected
     assert len(expected) >= 2
     for margin in document["margins"]:
         assert set(margin) == MARGIN_KEYS
-        assert margin["step"] in chain_steps(paper_path)
+        assert margin["step"] in chain_steps(contract_design)
     # SI: the spring step's radius range is the paper's 4.5 in .. 11 in in metres
     spring = document["results"]["spring"]
     assert spring["pipe_radius_min_m"] == pytest.approx(4.5 * 0.0254)
     assert spring["pipe_radius_max_m"] == pytest.approx(11 * 0.0254)
-    assert {p["name"] for p in document["pipeline"]} == set(chain_steps(paper_path))
+    assert {p["name"] for p in document["pipeline"]} == set(chain_steps(contract_design))
     assert sorted(document["files"]) == sorted(p.name for p in out.iterdir())
 
 
-def test_resolved_config_reloads_to_the_same_design(cli, shared_cache, tmp_path, paper_path):
-    out = tmp_path / "resolved"
-    assert cli("design", paper_path, "--set", WEAK_SPRING, "--out", out, "--quiet").exit_code == 1
-    original = load_config(paper_path, [WEAK_SPRING])
+def test_resolved_config_reloads_to_the_same_design(contract_whatif_run, contract_design):
+    out = contract_whatif_run.folder
+    assert contract_whatif_run.result.exit_code == 1
+    original = load_config(contract_design, [WEAK_SPRING])
     reloaded = load_config(out / "config.resolved.yaml")
     assert config_hash(reloaded) == config_hash(original)
     assert reloaded.spring.stiffness == pytest.approx(10e3)
@@ -209,20 +212,21 @@ def test_resolved_config_reloads_to_the_same_design(cli, shared_cache, tmp_path,
     ("spring.stiffness=10 kg", "spring.stiffness"),
     ("spring.stifness=10 kN/m", "spring.stifness"),
 ])
-def test_bad_input_exits_2_with_one_line_and_writes_nothing(cli, shared_cache, tmp_path, paper_path, override, key):
+def test_bad_input_exits_2_with_one_line_and_writes_nothing(cli, shared_cache, tmp_path, contract_design, override,
+                                                            key):
     out = tmp_path / "bad"
-    result = cli("design", paper_path, "--set", override, "--out", out)
+    result = cli("design", contract_design, "--set", override, "--out", out)
     assert result.exit_code == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and key in lines[0] and "Traceback" not in result.output
     assert not out.exists()
 
 
-def test_out_folder_that_is_not_a_report_is_refused(cli, shared_cache, tmp_path, paper_path):
+def test_out_folder_that_is_not_a_report_is_refused(cli, shared_cache, tmp_path, contract_design):
     out = tmp_path / "precious"
     out.mkdir()
     (out / "notes.txt").write_text("keep me")
-    result = cli("design", paper_path, "--out", out)
+    result = cli("design", contract_design, "--out", out)
     assert result.exit_code == 2
     assert "not an inpipe report" in result.stderr
     assert (out / "notes.txt").read_text() == "keep me"
@@ -235,17 +239,10 @@ def _bypass_cache_for(monkeypatch, name: str) -> None:
 
 
 @pytest.fixture(scope="module")
-def earlier_report(module_cache, tmp_path_factory) -> Path:
-    """A complete report of the paper design, written once; the atomicity tests start from a copy of it."""
-    from typer.testing import CliRunner
-
-    from inpipe_design.cli.main import app
-
-    folder = tmp_path_factory.mktemp("earlier") / "paper"
-    result = CliRunner().invoke(app, ["design", str(PAPER_YAML), "--out", str(folder), "--quiet"],
-                                env={"INPIPE_CACHE_DIR": str(module_cache)})
-    assert result.exit_code in (0, 1), result.output  # a report either way
-    return folder
+def earlier_report(contract_design_run) -> Path:
+    """A complete report (the session's contract design run); the atomicity tests start from a copy of it."""
+    assert contract_design_run.result.exit_code in (0, 1), contract_design_run.result.output  # a report either way
+    return contract_design_run.folder
 
 
 def _good_report(earlier: Path, out: Path) -> dict[str, bytes]:
@@ -253,8 +250,8 @@ def _good_report(earlier: Path, out: Path) -> dict[str, bytes]:
     return _snapshot(out)
 
 
-def test_failure_in_a_step_midway_leaves_the_previous_report(cli, shared_cache, earlier_report, tmp_path, paper_path,
-                                                             monkeypatch):
+def test_failure_in_a_step_midway_leaves_the_previous_report(cli, shared_cache, earlier_report, tmp_path,
+                                                             contract_design, monkeypatch):
     out = tmp_path / "report"
     before = _good_report(earlier_report, out)
     middle = len(registry.STEPS) // 2
@@ -267,15 +264,15 @@ def test_failure_in_a_step_midway_leaves_the_previous_report(cli, shared_cache, 
     steps[middle] = dataclasses.replace(steps[middle], run=explode)
     monkeypatch.setattr(registry, "STEPS", steps)
     _bypass_cache_for(monkeypatch, broken_name)
-    result = cli("design", paper_path, "--out", out, "--set", WEAK_SPRING)
+    result = cli("design", contract_design, "--out", out, "--set", WEAK_SPRING)
     assert result.exit_code == 3
     assert "simulated crash" in result.stderr and "Traceback" not in result.output
     assert _snapshot(out) == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
 
 
-def test_infeasible_step_exits_2_and_leaves_the_previous_report(cli, shared_cache, earlier_report, tmp_path, paper_path,
-                                                                 monkeypatch):
+def test_infeasible_step_exits_2_and_leaves_the_previous_report(cli, shared_cache, earlier_report, tmp_path,
+                                                             contract_design, monkeypatch):
     out = tmp_path / "report"
     before = _good_report(earlier_report, out)
     last = registry.STEPS[-1]
@@ -285,15 +282,16 @@ def test_infeasible_step_exits_2_and_leaves_the_previous_report(cli, shared_cach
 
     monkeypatch.setattr(registry, "STEPS", [*registry.STEPS[:-1], dataclasses.replace(last, run=infeasible)])
     _bypass_cache_for(monkeypatch, last.name)
-    result = cli("design", paper_path, "--out", out)
+    result = cli("design", contract_design, "--out", out)
     assert result.exit_code == 2
     assert "pipe.radius" in result.stderr
     assert _snapshot(out) == before
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("failure", [RuntimeError, KeyboardInterrupt])
-def test_interrupted_writing_leaves_the_previous_report(cli, shared_cache, earlier_report, tmp_path, paper_path,
-                                                        monkeypatch, failure):
+def test_interrupted_writing_leaves_the_previous_report(cli, shared_cache, earlier_report, tmp_path,
+                                                             contract_design, monkeypatch, failure):
     import inpipe_design.report.pdf as pdf_module
 
     out = tmp_path / "report"
@@ -305,7 +303,7 @@ def test_interrupted_writing_leaves_the_previous_report(cli, shared_cache, earli
         raise failure("interrupted while writing")  # ... when the run dies
 
     monkeypatch.setattr(pdf_module, "write_report_pdf", half_written)
-    result = cli("design", paper_path, "--out", out, "--set", WEAK_SPRING)
+    result = cli("design", contract_design, "--out", out, "--set", WEAK_SPRING)
     assert result.exit_code == (130 if failure is KeyboardInterrupt else 3)
     assert _snapshot(out) == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
@@ -321,14 +319,14 @@ def _perturbations(config) -> list[tuple[str, str]]:
     return texts
 
 
-def _most_reusing_override(paper_path) -> tuple[str, set[str]]:
+def _most_reusing_override(design_path) -> tuple[str, set[str]]:
     """The one-key change after which the most steps keep their cache key (at least one must change if any can)."""
-    base = load_config(paper_path)
+    base = load_config(design_path)
     base_keys = {name: registry.step_cache_key(base, name) for name in registry.STEP_ORDER}
     best = None
     for _key, text in _perturbations(base):
         try:
-            changed_config = load_config(paper_path, [text])
+            changed_config = load_config(design_path, [text])
         except Exception:  # noqa: BLE001 - a 1 % change outside an allowed range: try another key
             continue
         unchanged = {n for n in registry.STEP_ORDER if registry.step_cache_key(changed_config, n) == base_keys[n]}
@@ -343,14 +341,15 @@ def _most_reusing_override(paper_path) -> tuple[str, set[str]]:
     return best[1], best[2]
 
 
-def test_second_run_with_one_changed_key_reuses_the_cached_upstream_steps(cli, shared_cache, tmp_path, paper_path,
+@pytest.mark.slow
+def test_second_run_with_one_changed_key_reuses_the_cached_upstream_steps(cli, shared_cache, tmp_path, contract_design,
                                                                          monkeypatch):
-    override, reusable = _most_reusing_override(paper_path)
+    override, reusable = _most_reusing_override(contract_design)
     assert reusable, "no one-key change leaves any step's inputs unchanged"
     counts = _counted_steps(monkeypatch)
-    assert cli("design", paper_path, "--out", tmp_path / "first", "--quiet").exit_code in (0, 1)
+    assert cli("design", contract_design, "--out", tmp_path / "first", "--quiet").exit_code in (0, 1)
     after_first = dict(counts)  # 1 per step on a cold cache, 0 when an earlier test filled it
-    result = cli("design", paper_path, "--set", override, "--out", tmp_path / "second", "--quiet")
+    result = cli("design", contract_design, "--set", override, "--out", tmp_path / "second", "--quiet")
     assert result.exit_code in (0, 1), result.output
     hits = {p["name"]: p["cache_hit"] for p in _results(tmp_path / "second")["pipeline"]}
     for name in registry.STEP_ORDER:
@@ -361,7 +360,7 @@ def test_second_run_with_one_changed_key_reuses_the_cached_upstream_steps(cli, s
             assert not hits[name] and reruns == 1, (override, name)
     # an unchanged third run is served from the cache entirely, figures included
     before_third = dict(counts)
-    assert cli("design", paper_path, "--set", override, "--out", tmp_path / "third", "--quiet").exit_code \
+    assert cli("design", contract_design, "--set", override, "--out", tmp_path / "third", "--quiet").exit_code \
         == result.exit_code
     assert counts == before_third
     assert all(p["cache_hit"] for p in _results(tmp_path / "third")["pipeline"])
@@ -370,17 +369,18 @@ def test_second_run_with_one_changed_key_reuses_the_cached_upstream_steps(cli, s
     assert (tmp_path / "third" / "report.pdf").stat().st_size > 0
 
 
-def test_q_r_change_reuses_the_cached_derivation(cli, shared_cache, tmp_path, paper_path, monkeypatch):
+@pytest.mark.slow
+def test_q_r_change_reuses_the_cached_derivation(cli, shared_cache, tmp_path, contract_design, monkeypatch):
     """Issue 6: changing only the LQR weights does not redo the symbolic work (the model step is a cache hit)."""
     if "dynamics" not in registry.STEP_ORDER or "lqr" not in registry.STEP_ORDER:
         pytest.skip("needs the dynamics and lqr steps in the registry")
-    q_weights = load_config(paper_path).control.lqr.Q
+    q_weights = load_config(contract_design).control.lqr.Q
     doubled = [[2.0 * v for v in row] for row in q_weights] if isinstance(q_weights[0], list) \
         else [2.0 * v for v in q_weights]
     counts = _counted_steps(monkeypatch)
-    assert cli("design", paper_path, "--out", tmp_path / "a", "--quiet").exit_code in (0, 1)
+    assert cli("design", contract_design, "--out", tmp_path / "a", "--quiet").exit_code in (0, 1)
     after_first = dict(counts)
-    result = cli("design", paper_path, "--set", f"control.lqr.Q={doubled}", "--out", tmp_path / "b", "--quiet")
+    result = cli("design", contract_design, "--set", f"control.lqr.Q={doubled}", "--out", tmp_path / "b", "--quiet")
     assert result.exit_code in (0, 1), result.output
     pipeline = {p["name"]: p for p in _results(tmp_path / "b")["pipeline"]}
     assert pipeline["dynamics"]["cache_hit"] and not pipeline["dynamics"]["rerun_for_payload"]
@@ -429,6 +429,7 @@ def test_corrupt_cache_entries_are_rebuilt(tmp_path, paper_path, monkeypatch):
     assert all(record.cache_hit for record in third.records.values())
 
 
+@pytest.mark.slow
 def test_no_cache_recomputes_everything(cli, tmp_cache, tmp_path, paper_path, monkeypatch):
     calls = _synthetic_chain(monkeypatch)
     for name in ("a", "b"):

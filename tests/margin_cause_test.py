@@ -17,9 +17,6 @@ import math
 import re
 from pathlib import Path
 
-import pytest
-from design_support import shared_cache_folder
-
 from inpipe_design.verify.margins import Margin, at_least, at_most
 
 PAPER = Path(__file__).resolve().parents[1] / "configs" / "paper.yaml"
@@ -93,17 +90,10 @@ def test_a_fixed_wire_that_fails_names_its_key(cli):
     assert "spring.design.wire_diameter = 6.5 mm" in margins["spring.design.shear_stress"]["cause"]
 
 
-@pytest.fixture
-def shared(tmp_path_factory, monkeypatch):
-    monkeypatch.setenv("INPIPE_CACHE_DIR", str(shared_cache_folder(tmp_path_factory)))
-
-
-def test_failing_design_prints_the_failing_margins_first_with_causes(shared, tmp_path):
-    from typer.testing import CliRunner
-
-    from inpipe_design.cli.main import app
-
-    result = CliRunner().invoke(app, ["design", str(PAPER), "--set", WEAK_SPRING, "--out", str(tmp_path / "weak")])
+def test_failing_design_prints_the_failing_margins_first_with_causes(contract_whatif_run):
+    """The session's what-if run of the contract design with a 10 kN/m spring."""
+    assert contract_whatif_run.overrides == ("--set", WEAK_SPRING)
+    result = contract_whatif_run.result
     assert result.exit_code == 1, result.output
     rows = _table_rows(result.stdout)
     verdicts = _verdicts(rows)
@@ -111,20 +101,16 @@ def test_failing_design_prints_the_failing_margins_first_with_causes(shared, tmp
     assert failed >= 2 and verdicts == ["FAIL"] * failed + ["PASS"] * (len(verdicts) - failed)
     index = next(i for i, row in enumerate(rows) if row.startswith("spring.rolling_margin "))
     assert rows[index + 1].startswith("  cause: the spring is too soft: spring.stiffness = 10000 N/m")
-    document = json.loads((tmp_path / "weak" / "results.json").read_text())
+    document = contract_whatif_run.document
     rolling = next(m for m in document["margins"] if m["name"] == "spring.rolling_margin")
     # K_required of the paper design with this spring (the rolling resistance of its press couples in, docs/spring.md)
     assert re.search(r"K_required = \d{5} N/m", rolling["cause"]), rolling["cause"]
     assert all(set(m) == OLD_KEYS | {"step"} for m in document["margins"] if m["passed"])
 
 
-def test_failing_check_prints_the_failing_margins_first(shared, tmp_path):
-    from typer.testing import CliRunner
-
-    from inpipe_design.cli.main import app
-
-    result = CliRunner().invoke(app, ["check", str(PAPER), "--set", WEAK_SPRING,
-                                      "--junit", str(tmp_path / "junit.xml")])
+def test_failing_check_prints_the_failing_margins_first(shared_cli, contract_design, contract_whatif_run, tmp_path):
+    result = shared_cli("check", contract_design, "--set", WEAK_SPRING,
+                        "--junit", tmp_path / "junit.xml")
     assert result.exit_code == 1, result.output
     verdicts = _verdicts(_table_rows(result.stdout))
     failed = verdicts.count("FAIL")

@@ -5,7 +5,8 @@ hash, date), the margin table with every margin, a calculation sheet for every s
 calculation step's equation reference, one page per figure file in the folder, and the resolved
 inputs with their sources. What "every" means is taken from independent sources: the margins and
 calculation steps each step gives on its own (``run_until``), the PNG files in the folder, the
-leaves of the resolved config.
+leaves of the resolved config. The reports are the session's contract design runs (tests/conftest.py): a passing
+one and a failing what-if run (a 10 kN/m spring).
 """
 
 from __future__ import annotations
@@ -16,35 +17,23 @@ from importlib.metadata import version
 from pathlib import Path
 
 import pytest
-from design_support import shared_cache_folder, steps_alone
+from design_support import steps_alone
 from pypdf import PdfReader
-from typer.testing import CliRunner
 
-from inpipe_design.cli.main import app
 from inpipe_design.config import config_hash, config_to_si_dict, load_config
 from inpipe_design.pipeline import design as registry
 from inpipe_design.report.sheet import Column, SheetWriter
 
-PAPER = Path(__file__).resolve().parents[1] / "configs" / "paper.yaml"
 WEAK_SPRING = "spring.stiffness=10 kN/m"
-FRICTIONLESS = "dynamics.lateral_friction=false"
-
 
 
 @pytest.fixture(scope="module")
-def reports(tmp_path_factory) -> dict[str, Path]:
-    """The paper design's report and a failing (weak spring) one, written once for the module."""
-    root = tmp_path_factory.mktemp("reports")
-    env = {"INPIPE_CACHE_DIR": str(shared_cache_folder(tmp_path_factory))}  # shared with design/check tests
-    runner = CliRunner()
-    folders = {"paper": root / "paper", "weak": root / "weak"}
-    # The frictionless model: the paper design fails its tilted scenarios with the lateral wheel friction
-    # (docs/model.md, section 7b), and these tests need one passing report.
-    assert runner.invoke(app, ["design", str(PAPER), "--set", FRICTIONLESS, "--out", str(folders["paper"]), "-q"],
-                         env=env).exit_code == 0
-    assert runner.invoke(app, ["design", str(PAPER), "--set", WEAK_SPRING, "--out", str(folders["weak"]), "-q"],
-                         env=env).exit_code == 1
-    return folders
+def reports(contract_design_run, contract_whatif_run) -> dict[str, Path]:
+    """A passing report and a failing (weak spring) one: the session's two contract design runs."""
+    assert contract_design_run.result.exit_code == 0, contract_design_run.result.output
+    assert contract_whatif_run.result.exit_code == 1, contract_whatif_run.result.output
+    return {"paper": contract_design_run.folder, "weak": contract_whatif_run.folder,
+            "path": contract_design_run.path}
 
 
 def _pages(folder: Path) -> list[str]:
@@ -71,15 +60,15 @@ def test_report_opens_with_metadata(reports):
     reader = PdfReader(reports["paper"] / "report.pdf")
     assert len(reader.pages) >= 5
     info = reader.metadata
-    assert info.title == "inpipe-design report: paper-robot"
-    assert config_hash(load_config(PAPER, [FRICTIONLESS])) in info.get("/Keywords", "")
+    assert info.title == "inpipe-design report: contract-robot"
+    assert config_hash(load_config(reports["path"])) in info.get("/Keywords", "")
 
 
 def test_cover_page(reports):
     cover = _pages(reports["paper"])[0]
-    assert "Design report: paper-robot" in cover
+    assert "Design report: contract-robot" in cover
     assert "Overall: PASS" in cover
-    assert config_hash(load_config(PAPER, [FRICTIONLESS])) in cover
+    assert config_hash(load_config(reports["path"])) in cover
     assert f"inpipe-design {version('inpipe-design')}" in cover
     assert re.search(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ", cover)
     for name in registry.STEP_ORDER:
@@ -96,7 +85,7 @@ def test_failing_report_says_which_margin(reports):
 def test_margin_table_lists_every_margin(reports):
     pages = _pages(reports["paper"])
     margin_text = " ".join(page for page in pages if page.lstrip().startswith("Design margins"))
-    margins = [m for alone in steps_alone(PAPER, (FRICTIONLESS,)).values() for m in alone.margins]
+    margins = [m for alone in steps_alone(reports["path"]).values() for m in alone.margins]
     for margin in margins:
         assert margin.name in margin_text, margin.name
     assert margin_text.count("PASS") >= sum(m.passed for m in margins)
@@ -105,7 +94,7 @@ def test_margin_table_lists_every_margin(reports):
 
 def test_calculation_sheet_for_every_step(reports):
     pages = _pages(reports["paper"])
-    for step, alone in steps_alone(PAPER, (FRICTIONLESS,)).items():
+    for step, alone in steps_alone(reports["path"]).items():
         text = _flat(" ".join(p for p in pages if p.lstrip().startswith(f"Calculation sheet: {step}")))
         assert text, f"no calculation sheet for {step}"
         for calc in alone.steps:
@@ -126,7 +115,7 @@ def test_resolved_inputs_with_sources_come_last(reports):
     pages = _pages(reports["paper"])
     assert pages[-1].lstrip().startswith("Resolved inputs and their sources")
     text = _flat(" ".join(p for p in pages if p.lstrip().startswith("Resolved inputs")))
-    for key in _leaves(config_to_si_dict(load_config(PAPER))):
+    for key in _leaves(config_to_si_dict(load_config(reports["path"]))):
         assert key in text, key
     assert "paper eq 17: mu_s = 0.8" in text  # a source as written in configs/paper.yaml
 
@@ -172,7 +161,7 @@ def test_sheet_shows_infinite_margins_as_inf_not_none():
     assert _number(shown["gain_margin"]) == "inf" and _number(shown["crossover"][0]) == "n/a"
 
 
-# -- issue 15: embedded fonts, vector figures, the scenario table -------------------------------------------------
+# -- embedded fonts, vector figures, the scenario table -----------------------------------------------------------
 
 
 def _fonts_of(resources, seen: set[int]) -> list:
@@ -229,7 +218,7 @@ def test_simulate_sheet_shows_the_scenarios_as_a_table(reports):
     """One column per scenario, one row per metric, the values of the simulate step run on its own."""
     pages = _pages(reports["paper"])
     text = "\n".join(p for p in pages if p.lstrip().startswith("Calculation sheet: simulate"))
-    scenarios = steps_alone(PAPER)["simulate"].summary["scenarios"]
+    scenarios = steps_alone(reports["path"])["simulate"].summary["scenarios"]
     names = [s["name"] for s in scenarios]
     header = next(line for line in text.splitlines() if line.split()[:1] == ["quantity"] and names[0] in line)
     # A wide table is split into column blocks: the first block holds the first scenarios, in order.

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from design_support import ProgressRecorder, steps_alone
+from design_support import ProgressRecorder
 
 from inpipe_design.config import load_config
 from inpipe_design.config.schema_control import Scenario
@@ -35,8 +35,8 @@ needs_fork = pytest.mark.skipif(not parallel.fork_allowed(), reason="this proces
 
 
 @pytest.fixture(scope="module")
-def done():
-    return steps_alone(PAPER)
+def done(paper_upstream):
+    return paper_upstream
 
 
 def _simulate(done, workers):

@@ -1,7 +1,7 @@
 """Simulation traces and figures (issue 15): a run that left the model ends there and is marked; the y axis follows
 the gated scenarios; every line style is in the legend.
 
-Expected values come from the simulate step run on its own (``steps_alone``): the loss time is the metric the
+Expected values come from the simulate step run on its own (``run_until``): the loss time is the metric the
 simulator records (``left_model_at_s``, from the untrimmed run), the gated ranges are read from the traces; the
 paper design's exp-2 ((-14, -11) deg, ``gate: false``) leaves the model (docs/control.md).
 """
@@ -13,9 +13,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from design_support import steps_alone
 
 from inpipe_design.config import load_config
+from inpipe_design.pipeline.design import run_until
 from inpipe_design.plots.sim import plot_scenarios, plotted_columns
 
 PAPER = Path(__file__).resolve().parents[1] / "configs" / "paper.yaml"
@@ -33,9 +33,21 @@ STEEPER_EXP_2 = ("scenarios.4.phi0=-20 deg", "scenarios.4.psi0=-14 deg",
                  "sensors.encoder.speed_method=last_period", "control.trajectory.tilt_feedforward=linear")
 
 
+#: The scenarios these tests need: the lost exp-2 and radius-min, and two gated runs the axes follow.
+KEPT = ("exp-1", "exp-2", "sim-0.35", "radius-min")
+
+
 @pytest.fixture(scope="module")
-def scenarios():
-    return steps_alone(PAPER, STEEPER_EXP_2)["simulate"].payload.scenarios
+def simulate():
+    """The simulate step run on its own (``run_until``) on the design above, with the scenarios of :data:`KEPT`."""
+    config = load_config(PAPER, list(STEEPER_EXP_2))
+    config = config.model_copy(update={"scenarios": [s for s in config.scenarios if s.name in KEPT]})
+    return run_until(config, "simulate")["simulate"]
+
+
+@pytest.fixture(scope="module")
+def scenarios(simulate):
+    return simulate.payload.scenarios
 
 
 def test_a_lost_run_ends_where_it_left_the_model(scenarios):
@@ -54,8 +66,7 @@ def test_a_lost_run_ends_where_it_left_the_model(scenarios):
             assert t[-1] == pytest.approx(r.scenario.duration)
 
 
-def test_the_trace_csv_of_a_lost_run_is_cut_too(scenarios):
-    simulate = steps_alone(PAPER, STEEPER_EXP_2)["simulate"]
+def test_the_trace_csv_of_a_lost_run_is_cut_too(scenarios, simulate):
     table = simulate.tables["trace_exp-2.csv"]
     lost = next(r for r in scenarios if r.scenario.name == "exp-2").metrics.left_model_at_s
     assert table["t_s"].max() < lost

@@ -1,6 +1,7 @@
 """Disk cache of the generated model code, keyed by the model's source hash and the sympy version.
 
-Location: ``$INPIPE_CACHE_DIR/dynamics`` or the user's cache directory (same root as the step cache).
+Location: ``$INPIPE_DYNAMICS_CACHE_DIR`` when set, else ``$INPIPE_CACHE_DIR/dynamics`` or the user's cache
+directory (same root as the step cache).
 An entry is a Python file whose first line names its key and whose last line is the sha256 of the rest;
 an entry with another key, a wrong checksum, a syntax error or missing functions is rebuilt, never used.
 Writing goes through a temporary file and ``os.replace`` so a concurrent reader never sees half a file.
@@ -18,7 +19,7 @@ import tempfile
 from pathlib import Path
 from types import ModuleType
 
-from inpipe_design.config.paths import cache_root
+from inpipe_design.config.paths import dynamics_cache_folder
 
 __all__ = ["MODEL_SOURCES", "model_key", "entry_path", "load_entry", "store_entry", "CacheMiss"]
 
@@ -57,14 +58,14 @@ def entry_path(key: str, root: Path | None = None) -> Path:
     key : str
         Cache key (:func:`model_key`).
     root : pathlib.Path or None, optional
-        Cache folder; default ``dynamics`` under the step cache root (``$INPIPE_CACHE_DIR``).
+        Cache folder; default ``config.paths.dynamics_cache_folder()``.
 
     Returns
     -------
     pathlib.Path
         The entry's path (it may not exist).
     """
-    base = Path(root) if root is not None else cache_root() / "dynamics"
+    base = Path(root) if root is not None else dynamics_cache_folder()
     return base / f"model_{key}.py"
 
 
@@ -82,7 +83,7 @@ def store_entry(source: str, key: str, root: Path | None = None) -> Path | None:
     key : str
         Cache key.
     root : pathlib.Path or None, optional
-        Cache folder; default ``dynamics`` under the step cache root (``$INPIPE_CACHE_DIR``).
+        Cache folder; default ``config.paths.dynamics_cache_folder()``.
 
     Returns
     -------
@@ -118,7 +119,7 @@ def load_entry(key: str, required: tuple[str, ...], root: Path | None = None) ->
     required : tuple of str
         Names of the functions the entry must define.
     root : pathlib.Path or None, optional
-        Cache folder; default ``dynamics`` under the step cache root (``$INPIPE_CACHE_DIR``).
+        Cache folder; default ``config.paths.dynamics_cache_folder()``.
 
     Returns
     -------
