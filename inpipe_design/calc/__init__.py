@@ -8,6 +8,7 @@ package stays cheap; the modules are
 * ``spring``: G(H) and K_required (eqs 15-17); ``spring_design``: the extension spring (Shigley); ``pins``;
 * ``drag``, ``water``, ``traction``: the drag at the sizing condition and the traction per wheel;
 * ``motor``: the gear-motor operating point (eqs 4-5); ``battery``: eq 18, Peukert, the Fig. 10 loop;
+* ``network``: the drag, press and traction in each pipe of a water network, a trip's timing and energy;
 * ``materials``, ``constants``, ``steps`` (the calculation-sheet record).
 """
 
@@ -80,6 +81,13 @@ _EXPORTS: dict[str, str] = {
     "OperatingPoint": "motor",
     "operating_point": "motor",
     "operating_points": "motor",
+    # network
+    "pipe_drag": "network",
+    "press_traction": "network",
+    "trip_times": "network",
+    "departure_windows": "network",
+    "turn_angles": "network",
+    "usable_pack_energy": "network",
     # pins
     "VON_MISES_SHEAR_FACTOR": "pins",
     "pin_shear_stress": "pins",

@@ -16,6 +16,7 @@ from pydantic import Field, PrivateAttr, model_validator
 from inpipe_design.config.fields import Qty, SafeName, Section
 from inpipe_design.config.schema_control import Control, Criteria, Scenario, Sensors, Simulation
 from inpipe_design.config.schema_dynamics import Dynamics, Inertia
+from inpipe_design.config.schema_mission import Mission
 from inpipe_design.config.schema_power import Battery, Drag, Flow, Motor
 from inpipe_design.config.schema_region import Region
 
@@ -121,6 +122,7 @@ class DesignConfig(Section):
     criteria: Criteria = Field(default_factory=Criteria)
     simulation: Simulation = Field(default_factory=Simulation)
     region: Region = Field(default_factory=Region)
+    mission: Mission | None = None
 
     _sources: dict[str, str] = PrivateAttr(default_factory=dict)
     _origin: str = PrivateAttr(default="<defaults>")
