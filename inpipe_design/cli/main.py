@@ -67,6 +67,9 @@ COMMANDS: dict[str, tuple[str, str]] = {
               "contacts."),
     "region": ("inpipe_design.cli.region_cmd:region",
                "Map the initial tilts (phi0, psi0) the closed loop recovers from, at each of region.velocities."),
+    "network": ("inpipe_design.cli.network_cmd:network",
+                "Which pipes of a water network the robot can inspect (EPANET flows via WNTR), the coverage, and a "
+                "route."),
     "derive": ("inpipe_design.cli.derive_cmd:derive",
                "Derive the robot's Lagrangian model and the auxiliary matrices A2, B2 of the stabilizer (eqs 1-3, "
                "19-20)."),

@@ -13,6 +13,7 @@ import importlib
 import json
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from pathlib import Path
 
 from inpipe_design.config.loader import config_to_si_dict
 from inpipe_design.config.schema import DesignConfig
@@ -22,7 +23,12 @@ from inpipe_design.pipeline.motor import MOTOR_CONFIG_KEYS, run_motor
 from inpipe_design.pipeline.pid import run_pid
 from inpipe_design.pipeline.result import StepResult
 from inpipe_design.pipeline.spring import run_spring
-from inpipe_design.pipeline.step_keys import DYNAMICS_CONFIG_KEYS, REGION_CONFIG_KEYS, SIMULATE_CONFIG_KEYS
+from inpipe_design.pipeline.step_keys import (
+    DYNAMICS_CONFIG_KEYS,
+    NETWORK_CONFIG_KEYS,
+    REGION_CONFIG_KEYS,
+    SIMULATE_CONFIG_KEYS,
+)
 
 __all__ = ["StepSpec", "STEPS", "STEP_ORDER", "EXTRA_STEPS", "all_steps", "step_spec", "run_step", "run_until",
            "step_cache_key",
@@ -44,6 +50,8 @@ class StepSpec:
     description: str = ""
     #: a config key path to a bool: when false, a run of the whole chain (no ``steps``) leaves this step out
     enabled_by: str | None = None
+    #: what else the step reads, as a string for its cache key (e.g. the hash of a file the design names)
+    external_key: Callable[[DesignConfig], str] | None = None
 
     def enabled(self, config: DesignConfig) -> bool:
         """Whether a run of the whole chain includes this step."""
@@ -74,6 +82,17 @@ run_dynamics = DeferredRun("inpipe_design.pipeline.dynamics", "run_dynamics")
 run_lqr = DeferredRun("inpipe_design.pipeline.lqr", "run_lqr")
 run_simulate = DeferredRun("inpipe_design.pipeline.simulate", "run_simulate")
 run_region = DeferredRun("inpipe_design.pipeline.region", "run_region")
+run_network = DeferredRun("inpipe_design.pipeline.network", "run_network")
+
+
+def _mission_network(config: DesignConfig) -> str:
+    """The network file (or library name) of the design's mission, for the network step's cache key."""
+    from inpipe_design.pipeline.hydraulics import network_fingerprint
+
+    if config.mission is None:
+        return ""
+    origin = Path(config.origin)
+    return network_fingerprint(config.mission.network, base_dir=origin.parent if origin.is_file() else None)
 
 STEPS: list[StepSpec] = [
     StepSpec("drag", run_drag, needs=(), config_keys=DRAG_CONFIG_KEYS,
@@ -111,6 +130,10 @@ EXTRA_STEPS: list[StepSpec] = [
              config_keys=REGION_CONFIG_KEYS, enabled_by="region.in_design",
              description="region of attraction: a grid of initial tilts through the batched closed loop, each point "
                          "classified, the smallest unrecovered tilt against criteria.min_recoverable_tilt (issue 18)"),
+    StepSpec("network", run_network, needs=("drag", "spring", "battery", "motor"), config_keys=NETWORK_CONFIG_KEYS,
+             enabled_by="mission", external_key=_mission_network,
+             description="inspection mission in an EPANET network: the pipes the robot can inspect, the coverage, "
+                         "the shortest inspectable route, its energy and duration (docs/network.md)"),
 ]
 
 
@@ -151,6 +174,8 @@ def step_cache_key(config: DesignConfig, name: str, _memo: dict | None = None) -
             data[section].pop(key, None)
     own = {path: _config_value(data, path) for path in spec.config_keys}
     upstream = {need: step_cache_key(config, need, memo) for need in spec.needs}
+    if spec.external_key is not None:
+        own["<external>"] = spec.external_key(config)
     text = json.dumps({"step": name, "config": own, "upstream": upstream}, sort_keys=True)
     memo[name] = hashlib.sha256(text.encode()).hexdigest()[:16]
     return memo[name]

@@ -33,17 +33,17 @@ from inpipe_design.calc.water import water_density
 from inpipe_design.config.schema import DesignConfig
 from inpipe_design.errors import ConfigError
 from inpipe_design.pipeline.drag import DragResult, drag_geometry
-from inpipe_design.pipeline.hydraulics import NetworkHydraulics, load_network, network_fingerprint
+from inpipe_design.pipeline.hydraulics import NetworkHydraulics, load_network
 from inpipe_design.pipeline.motor import MotorSelection
 from inpipe_design.pipeline.result import StepResult
+from inpipe_design.pipeline.step_keys import NETWORK_CONFIG_KEYS
 from inpipe_design.verify.margins import Margin
 from inpipe_design.verify.mission import mission_margins
 from inpipe_design.verify.power import motor_margins
 
 __all__ = ["NetworkInspection", "RoutePlan", "MotorLimit", "motor_traction_limit", "inspect_network", "plan_route",
-           "run_network", "mission_fingerprint", "NETWORK_CONFIG_KEYS", "REASONS"]
+           "run_network", "network_result", "mission_base_dir", "NETWORK_CONFIG_KEYS", "REASONS"]
 
-NETWORK_CONFIG_KEYS = ("mission", "flow", "drag", "pipe", "robot", "spring", "motor", "battery")
 
 #: Reason codes of a pipe the robot cannot inspect, in the order they are checked.
 REASONS = {
@@ -484,13 +484,6 @@ def mission_base_dir(config: DesignConfig) -> Path | None:
     return origin.parent if origin.is_file() else None
 
 
-def mission_fingerprint(config: DesignConfig) -> str:
-    """The network the mission reads, for the step cache key (an edited .inp file is a new entry)."""
-    if config.mission is None:
-        return ""
-    return network_fingerprint(config.mission.network, base_dir=mission_base_dir(config))
-
-
 def run_network(config: DesignConfig, drag: DragResult, spring: SpringCharacterization, battery: BatterySizing,
                 motor: MotorSelection) -> StepResult:
     """The mission of the design file: coverage of its network and the route, gated (``mission.*`` margins)."""
@@ -504,17 +497,22 @@ def run_network(config: DesignConfig, drag: DragResult, spring: SpringCharacteri
                                  robot_speed=speed, hour=hour)
     route = plan_route(config, inspection, mission.from_node, mission.to, motor=motor, battery=battery,
                        keys=("mission.from", "mission.to"))
-    return network_result(config, inspection, route, battery)
+    return network_result(config, inspection, route, battery, mission_gates=True)
 
 
 def network_result(config: DesignConfig, inspection: NetworkInspection, route: RoutePlan | None,
-                   battery: BatterySizing | None) -> StepResult:
-    """The step result of an inspection (and a route): summary, margins, pipe table and coverage figure."""
+                   battery: BatterySizing | None, *, mission_gates: bool = False) -> StepResult:
+    """The step result of an inspection (and a route): summary, margins, pipe table and coverage figure.
+
+    With a route its margins are ``mission.route_exists`` and ``mission.energy``; ``mission_gates`` (the design's
+    mission) adds ``mission.duration`` and, with ``mission.min_coverage``, ``mission.coverage``.
+    """
     import pandas as pd
 
     pipes = inspection.pipes_json()
     coverage = inspection.coverage()
-    margins = mission_margins(config, coverage, route, battery) if route is not None else []
+    margins = mission_margins(config, coverage, route, battery if mission_gates else None,
+                              with_coverage=mission_gates) if route is not None else []
     h = inspection.hydraulics
     summary = {
         "network": h.name, "network_source": h.source, "robot_speed_m_per_s": inspection.robot_speed_m_per_s,

@@ -3,7 +3,7 @@ those modules (``pipeline.design``). Each step module re-exports its own constan
 
 from __future__ import annotations
 
-__all__ = ["DYNAMICS_CONFIG_KEYS", "SIMULATE_CONFIG_KEYS", "REGION_CONFIG_KEYS"]
+__all__ = ["DYNAMICS_CONFIG_KEYS", "SIMULATE_CONFIG_KEYS", "REGION_CONFIG_KEYS", "NETWORK_CONFIG_KEYS"]
 
 DYNAMICS_CONFIG_KEYS = ("pipe", "robot", "spring", "motor", "dynamics")
 
@@ -12,3 +12,5 @@ SIMULATE_CONFIG_KEYS = ("control", "sensors", "scenarios", "criteria", "simulati
 
 REGION_CONFIG_KEYS = ("control", "sensors", "criteria", "simulation", "pipe", "flow", "drag", "motor", "robot",
                       "region", "scenarios")
+
+NETWORK_CONFIG_KEYS = ("mission", "flow", "drag", "pipe", "robot", "spring", "motor", "battery")

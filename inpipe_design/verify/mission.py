@@ -10,12 +10,14 @@ from inpipe_design.verify.margins import Margin, at_least, at_most
 __all__ = ["mission_margins"]
 
 
-def mission_margins(config: Any, coverage: dict, route: Any, battery: Any) -> list[Margin]:
+def mission_margins(config: Any, coverage: dict, route: Any, battery: Any, *, with_coverage: bool = True
+                    ) -> list[Margin]:
     """``mission.route_exists``, ``mission.energy``, ``mission.duration`` and (with ``mission.min_coverage``)
     ``mission.coverage``.
 
     ``route`` is the planned route (``found``, ``departure_ok``, ``duration_s``, ``energy``, ``message``);
-    ``battery`` the battery step's sizing (its pack's usable energy and ``target_duration`` [s]), or None.
+    ``battery`` the battery step's sizing (its ``target_duration`` [s]; None: no duration margin);
+    ``with_coverage=False`` leaves the coverage margin out.
     """
     ok = bool(route.found and route.departure_ok)
     margins = [at_least("mission.route_exists", 1.0 if ok else 0.0, 1.0, "1",
@@ -36,7 +38,7 @@ def mission_margins(config: Any, coverage: dict, route: Any, battery: Any) -> li
                                           "battery.mission_length / flow.robot_speed)",
                                    description="trip length / mission speed",
                                    cause="the trip takes longer than the operation duration the pack is sized for"))
-    if config.mission is not None and config.mission.min_coverage is not None:
+    if with_coverage and config.mission is not None and config.mission.min_coverage is not None:
         margins.append(at_least("mission.coverage", coverage["inspectable_length_fraction"],
                                 config.mission.min_coverage, "1", source="mission.min_coverage",
                                 description="inspectable pipe length / total pipe length of the network",
