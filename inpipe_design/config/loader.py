@@ -302,10 +302,11 @@ def _split_provenance(tree: Any, prefix: str, sources: dict[str, str]) -> Any:
 
 
 def _field_names(model: type[BaseModel], path: tuple) -> list[str]:
-    """Field names of the (sub)model at ``path`` of the schema, for did-you-mean suggestions."""
+    """Field names of the (sub)model at ``path`` of the schema (and the aliases a design file writes, such as
+    ``mission.from``), for the ``--set`` look-ups and did-you-mean suggestions."""
     current: Any = model
     for part in path:
-        fields = getattr(current, "model_fields", None)
+        fields = _fields_by_key(current)
         if not fields or part not in fields:
             return []
         annotation = fields[part].annotation
@@ -313,7 +314,13 @@ def _field_names(model: type[BaseModel], path: tuple) -> list[str]:
         current = next((c for c in candidates if isinstance(c, type) and issubclass(c, BaseModel)), None)
         if current is None:
             return []
-    return list(getattr(current, "model_fields", {}))
+    return list(_fields_by_key(current))
+
+
+def _fields_by_key(model: Any) -> dict:
+    """A model's fields by the key a design file uses: the field's alias when it has one, else its name."""
+    fields = getattr(model, "model_fields", None) or {}
+    return {(field.alias or name): field for name, field in fields.items()}
 
 
 def _suggest(word: str, options: list[str]) -> str:

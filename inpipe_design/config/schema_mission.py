@@ -8,7 +8,9 @@ when ``min_coverage`` is set, ``mission.coverage``.
 
 from __future__ import annotations
 
-from pydantic import ConfigDict, Field
+from typing import Any
+
+from pydantic import ConfigDict, Field, field_validator
 
 from inpipe_design.config.fields import Qty, Section
 
@@ -31,3 +33,11 @@ class Mission(Section):
     departure: Qty("time", ge=0, le=1e7, doc="departure time after the start of the EPANET simulation") = 0.0
     min_coverage: Qty("dimensionless", ge=0, le=1,
                       doc="smallest inspectable fraction of the network's pipe length") | None = None
+
+    @field_validator("network", "from_node", "to", mode="before")
+    @classmethod
+    def _ids_are_text(cls, value: Any) -> Any:
+        """EPANET ids are text; a YAML number (``from: 10``, ``--set mission.from=10``) is taken as its id."""
+        if isinstance(value, int) and not isinstance(value, bool):
+            return str(value)
+        return value

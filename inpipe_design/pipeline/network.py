@@ -467,14 +467,14 @@ def _trip_energy(config: DesignConfig, motor: MotorSelection, battery: BatterySi
     electronics = config.battery.electronics_current if config.battery is not None else 0.0
     volts = battery.pack.nominal_voltage if battery is not None else motor.supply_voltage_V
     constant_j = (motor.drivers_current_A + electronics) * volts * duration
-    energy = {"motors_Wh": motors_j / HOUR, "driver_bridges_Wh": bridges_j / HOUR,
-              "electronics_and_drivers_Wh": constant_j / HOUR,
-              "energy_Wh": (motors_j + bridges_j + constant_j) / HOUR}
+    energy = {"motors_Wh": float(motors_j / HOUR), "driver_bridges_Wh": float(bridges_j / HOUR),
+              "electronics_and_drivers_Wh": float(constant_j / HOUR),
+              "energy_Wh": float((motors_j + bridges_j + constant_j) / HOUR)}
     if battery is not None:
         temperature = config.battery.temperature if config.battery.temperature is not None else config.flow.temperature
         usable = usable_pack_energy(battery.pack, temperature, config.battery.depth_of_discharge)
-        energy.update({"pack": battery.pack.name, "usable_energy_Wh": usable,
-                       "energy_fraction": energy["energy_Wh"] / usable if usable > 0 else math.inf})
+        energy.update({"pack": battery.pack.name, "usable_energy_Wh": float(usable),
+                       "energy_fraction": float(energy["energy_Wh"] / usable) if usable > 0 else math.inf})
     return energy, legs
 
 
