@@ -1,0 +1,116 @@
+"""A ``mission:`` section gates the design: the network step, its margins, each made to fail by a design input,
+and its cache entry (keyed by the network file's contents).
+
+Why each case fails, by hand (configs/mission-net3.yaml: Net3 from node 153 to node 189, 4.97 km along inspectable
+10-16 in mains, 0.5 m/s, departure 6 h, the pack sized for 3 h):
+
+* ``mission.from = 10``: node 10 reaches the rest of Net3 only through 8 in pipes (below the 9 in the arms reach);
+* ``flow.flow_speed = 0 m/s``: the battery is then sized for a dry pipe (the smallest pack), while the trip meets
+  Net3's flows, so it needs more energy than that pack holds;
+* ``mission.speed = 0.4 m/s``: 4.97 km at 0.4 m/s is 3.45 h, more than the 3 h of battery.target_duration;
+* ``mission.min_coverage = 0.5``: less than half of Net3's 65.7 km lies in the 9-22 in diameter range at all.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from inpipe_design.cli.main import app
+from inpipe_design.config import load_config
+from inpipe_design.pipeline.cache import StepCache
+from inpipe_design.pipeline.design import step_cache_key, step_spec
+from inpipe_design.pipeline.run import run_design
+
+wntr = pytest.importorskip("wntr")
+
+REPO = Path(__file__).resolve().parents[1]
+MISSION_YAML = REPO / "configs" / "mission-net3.yaml"
+PAPER_YAML = REPO / "configs" / "paper.yaml"
+MISSION_MARGINS = {"mission.route_exists", "mission.energy", "mission.duration", "mission.coverage"}
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    """A step cache shared by this module's runs (the upstream steps are computed once per variant)."""
+    return StepCache(tmp_path_factory.mktemp("mission-cache") / "steps")
+
+
+def _network_run(overrides=(), cache=None, path=MISSION_YAML):
+    config = load_config(path, list(overrides))
+    return run_design(config, steps=["network"], cache=cache, draw_figures=False)
+
+
+def test_the_bundled_design_has_no_mission_and_runs_no_network_step():
+    config = load_config(PAPER_YAML)
+    assert config.mission is None
+    assert not step_spec("network").enabled(config)
+
+
+def test_a_mission_section_enables_the_network_step():
+    config = load_config(MISSION_YAML)
+    assert config.mission.from_node == "153" and config.mission.to == "189"
+    assert config.mission.departure == pytest.approx(6 * 3600.0)
+    assert step_spec("network").enabled(config)
+
+
+def test_the_example_mission_passes_every_gated_margin(cache):
+    run = _network_run(cache=cache)
+    names = {m.name for m in run.results["network"].margins}
+    assert names == MISSION_MARGINS
+    assert run.failed_margins == []
+    route = run.results["network"].summary["route"]
+    assert route["departure_h"] == pytest.approx(6.0) and 6.0 in route["departure_windows"]
+
+
+@pytest.mark.parametrize("fails, overrides", [
+    ("mission.route_exists", ["mission.from=10"]),
+    ("mission.energy", ["flow.flow_speed=0 m/s"]),
+    ("mission.duration", ["mission.speed=0.4 m/s"]),
+    ("mission.coverage", ["mission.min_coverage=0.5"]),
+])
+def test_each_gated_margin_fails_through_a_design_input(fails, overrides, cache):
+    run = _network_run(overrides, cache=cache)
+    assert [m.name for m in run.failed_margins] == [fails]
+    failed = run.failed_margins[0]
+    assert failed.cause  # the margin says why
+
+
+def test_the_network_step_is_cached_and_an_edited_network_file_is_a_new_entry(tmp_path):
+    shutil.copy(wntr.library.model_library.get_filepath("Net3"), tmp_path / "net.inp")
+    design = tmp_path / "mission.yaml"
+    design.write_text(MISSION_YAML.read_text().replace("network: {value: Net3,", "network: {value: net.inp,"))
+    cache = StepCache(tmp_path / "cache")
+    first = _network_run(cache=cache, path=design)
+    assert not first.records["network"].cache_hit
+    second = _network_run(cache=cache, path=design)
+    assert second.records["network"].cache_hit
+    key = step_cache_key(load_config(design), "network")
+    text = (tmp_path / "net.inp").read_text()
+    (tmp_path / "net.inp").write_text(text.replace("[TITLE]", "[TITLE]\nedited copy", 1))
+    assert step_cache_key(load_config(design), "network") != key
+
+
+def test_mission_keys_are_set_by_their_public_names():
+    config = load_config(MISSION_YAML, ["mission.from=10", "mission.to=121", "mission.departure=2 h"])
+    assert (config.mission.from_node, config.mission.to) == ("10", "121")
+    assert config.mission.departure == pytest.approx(7200.0)
+
+
+def test_an_unknown_mission_node_is_bad_input():
+    with pytest.raises(Exception, match=r"mission.to = 'nowhere': not a node"):
+        _network_run(["mission.to=nowhere"])
+
+
+@pytest.mark.slow
+def test_inpipe_check_gates_the_mission(tmp_path, monkeypatch):
+    monkeypatch.setenv("INPIPE_CACHE_DIR", str(tmp_path / "cache"))
+    result = CliRunner().invoke(app, ["check", str(MISSION_YAML), "--set", "mission.min_coverage=0.5", "--json",
+                                      "--quiet"])
+    assert result.exit_code == 1, result.stderr
+    document = json.loads(result.stdout)
+    assert "mission-net3:mission.coverage" in document["failed_margins"]
