@@ -308,3 +308,20 @@ def test_out_writes_the_pipe_table_and_the_figure_as_png_and_pdf(invoke, tmp_pat
     files = {p.name for p in (tmp_path / "net3").iterdir()}
     assert {"network.json", "network_pipes.csv", "network_coverage.png", "network_coverage.pdf"} <= files
     assert (tmp_path / "net3" / "network_coverage.pdf").read_bytes().startswith(b"%PDF")
+
+
+def test_a_route_through_a_pipe_inspectable_at_some_hours_needs_a_departure_hour(invoke, net3):
+    _, _, document = net3
+    pipe = next(p for p in document["pipes"] if p["pipe"] == "201")  # 12 in, too fast at its peak only
+    assert not pipe["inspectable"] and pipe["inspectable_hours"]
+    ends = (pipe["start_node"], pipe["end_node"])
+    at_peak = _document(invoke, "Net3", "--from", *_route_args(ends))
+    assert at_peak["route"]["found"] is False and "some hours" in at_peak["route"]["message"]
+    hour = pipe["inspectable_hours"][0]
+    code, out, err = invoke("Net3", "--from", *_route_args(ends), "--hour", hour, "--json")
+    assert code == 0, err
+    route = json.loads(out)["route"]
+    assert route["pipes"] == ["201"] and route["departure_ok"] is True
+    # one pipe, left within the hour it is entered: the windows are that pipe's inspectable hours
+    assert route["duration_s"] < 3600.0
+    assert route["departure_windows"] == pipe["inspectable_hours"]

@@ -160,7 +160,8 @@ def departure_windows(passes, enter, leave, step, period_steps):
 
     The flows are piecewise constant over the hydraulic report steps (``passes[k, i]``: pipe i is inspectable under
     the flows of step k); a departure at step d finds pipe i at steps d + floor(enter_i / step) ...
-    d + floor(leave_i / step), taken modulo ``period_steps`` (the demand patterns repeat).
+    d + floor(leave_i / step); a step past the last one is taken modulo ``period_steps`` (the demand patterns
+    repeat).
 
     Parameters
     ----------
@@ -188,7 +189,8 @@ def departure_windows(passes, enter, leave, step, period_steps):
     ok = np.ones(steps, dtype=bool)
     for i in range(passes.shape[1]):
         for offset in range(int(first[i]), int(last[i]) + 1):
-            rows = (np.arange(steps) + offset) % period
+            rows = np.arange(steps) + offset
+            rows = np.where(rows < steps, rows, rows % period)
             ok &= passes[np.minimum(rows, steps - 1), i]
     return ok
 

@@ -56,8 +56,9 @@ class NetworkHydraulics:
         return self.times_s / 3600.0
 
     def step_at(self, time_s: float) -> int:
-        """The report step whose flows hold at ``time_s`` after the start [s] (wrapping over the period)."""
-        return int(np.floor(time_s / self.report_step_s + 1e-9)) % self.period_steps
+        """The report step whose flows hold at ``time_s`` [s] after the start; past the last step, wrapped."""
+        step = int(np.floor(time_s / self.report_step_s + 1e-9))
+        return step if step < len(self.times_s) else step % self.period_steps
 
 
 def import_wntr(key: str = "NETWORK"):

@@ -408,7 +408,7 @@ def plan_route(config: DesignConfig, inspection: NetworkInspection, start: str, 
             traction[j] = np.nanmax(inspection.traction_N_by_step[:, col])
         else:
             offsets = range(int(enter[j] // h.report_step_s), int(leave[j] // h.report_step_s) + 1)
-            rows = [min((departure_step + o) % h.period_steps, steps - 1) for o in offsets]
+            rows = [min(h.step_at((departure_step + o) * h.report_step_s), steps - 1) for o in offsets]
             traction[j] = np.nanmax(inspection.traction_N_by_step[rows, col])
     if departure_step is not None:
         plan.departure_h = inspection.hour
@@ -446,6 +446,11 @@ def _no_route(inspection: NetworkInspection, start: str, end: str) -> RoutePlan:
     names = ", ".join(b["pipe"] for b in plan.blocking[:10]) + (" ..." if len(plan.blocking) > 10 else "")
     plan.message = (f"no inspectable route from {start} to {end}; the shortest route over every pipe is blocked by "
                     f"{len(plan.blocking)} pipe(s): {names}")
+    if inspection.hour is None:
+        sometimes = _simple_graph(h, {p for i, p in enumerate(h.pipes) if inspection.passes[:, i].any()})
+        if nx.has_path(sometimes, start, end):
+            plan.message += ("; a route exists through pipes inspectable at some hours only (inspectable_hours): "
+                             "--hour H judges a departure at hour H")
     return plan
 
 
