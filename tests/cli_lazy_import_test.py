@@ -62,7 +62,7 @@ def test_config_validate_loads_neither_numpy_nor_pint(tmp_path):
 
 #: Command modules whose own import stays light, so that ``inpipe <command> --help`` is quick as well.
 LIGHT_COMMANDS = ("spring", "drag", "motor", "battery", "pid", "lqr", "derive", "simulate", "design", "check",
-                  "config")
+                  "config", "network")
 
 
 def test_command_modules_import_their_heavy_modules_when_they_run(tmp_path):

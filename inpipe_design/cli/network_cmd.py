@@ -89,10 +89,10 @@ def network(network: NetworkArg, config: ConfigArg = None, start: FromOpt = None
                      f"robot diameter range {2e3 * s['pipe_radius_min_m']:.1f}..{2e3 * s['pipe_radius_max_m']:.1f} mm; "
                      f"motor traction limit {s['motor_traction_limit_N'] or float('nan'):.4g} N per wheel "
                      f"({s['motor_traction_limited_by'] or 'none'} above it)", "",
-                     f"inspectable: {cov['inspectable_pipes']} pipes, {cov['inspectable_length_m'] / 1e3:.2f} km "
+                     f"inspectable: {_pipes(cov['inspectable_pipes'])}, {cov['inspectable_length_m'] / 1e3:.2f} km "
                      f"({100 * cov['inspectable_length_fraction']:.1f} % of the length)"]
             if cov["inspectable_some_hours_pipes"]:
-                lines.append(f"inspectable at some hours only: {cov['inspectable_some_hours_pipes']} pipes, "
+                lines.append(f"inspectable at some hours only: {_pipes(cov['inspectable_some_hours_pipes'])}, "
                              f"{cov['inspectable_some_hours_length_m'] / 1e3:.2f} km (inspectable_hours in --json)")
             lines += ["", "diameter [mm]  pipes  inspectable  length [km]  inspectable [km]  fraction"]
             lines += [f"{1e3 * c['diameter_m']:13.1f}  {c['pipes']:5d}  {c['inspectable_pipes']:11d}  "
@@ -100,14 +100,14 @@ def network(network: NetworkArg, config: ConfigArg = None, start: FromOpt = None
                       f"{c['inspectable_length_fraction']:8.3f}" for c in cov["by_diameter"]]
             if cov["reasons"]:
                 lines += ["", "not inspectable:"]
-                lines += [f"  {code}: {r['pipes']} pipes, {r['length_m'] / 1e3:.2f} km ({r['description']})"
+                lines += [f"  {code}: {_pipes(r['pipes'])}, {r['length_m'] / 1e3:.2f} km ({r['description']})"
                           for code, r in cov["reasons"].items()]
             r = s["route"]
             if r is not None:
                 lines.append("")
                 if r["found"]:
                     e = r["energy"]
-                    lines += [f"route {r['from']} -> {r['to']}: {len(r['pipes'])} pipes, {r['length_m']:.1f} m, "
+                    lines += [f"route {r['from']} -> {r['to']}: {_pipes(len(r['pipes']))}, {r['length_m']:.1f} m, "
                               f"{r['duration_h']:.3g} h at {speed:.3g} m/s, {r['energy_Wh']:.4g} W*h"
                               + (f" of {e['usable_energy_Wh']:.4g} W*h usable ({e['pack']})"
                                  if "usable_energy_Wh" in e else ""),
@@ -126,6 +126,10 @@ def network(network: NetworkArg, config: ConfigArg = None, start: FromOpt = None
             return "\n".join(lines)
 
         emit([result], document=document, as_json=as_json, out=out, json_name="network.json", text=text, config=cfg)
+
+
+def _pipes(count: int) -> str:
+    return f"{count} pipe" if count == 1 else f"{count} pipes"
 
 
 def _hours_text(hours: list[float]) -> str:

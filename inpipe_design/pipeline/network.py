@@ -529,7 +529,7 @@ def network_result(config: DesignConfig, inspection: NetworkInspection, route: R
         "coverage": coverage, "pipes": pipes, "route": route.to_dict() if route is not None else None,
     }
     table = pd.DataFrame([{k: v for k, v in row.items() if k != "inspectable_hours"}
-                          | {"inspectable_hours": len(row["inspectable_hours"])} for row in pipes])
+                          | {"inspectable_hour_count": len(row["inspectable_hours"])} for row in pipes])
     classes = inspection.verdict_classes()
     route_nodes = route.nodes if route is not None and route.found else []
     title = (f"{h.name}: {coverage['inspectable_length_fraction'] * 100:.1f} % of "
