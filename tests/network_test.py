@@ -325,3 +325,18 @@ def test_a_route_through_a_pipe_inspectable_at_some_hours_needs_a_departure_hour
     # one pipe, left within the hour it is entered: the windows are that pipe's inspectable hours
     assert route["duration_s"] < 3600.0
     assert route["departure_windows"] == pipe["inspectable_hours"]
+
+
+def test_rolling_margin_of_a_pipe_equals_inpipe_spring_at_that_radius_and_flow(net3, paper):
+    """``inpipe spring`` with the sizing condition moved to the pipe (its radius, its peak flow) and the range starting
+    at that radius: the first point of its curve is the pipe's radius, where its rolling margin is the network's."""
+    _, _, document = net3
+    row = next(p for p in document["pipes"] if p["inspectable"] and p["diameter_m"] / 2 < paper.pipe.radius)
+    h = row["diameter_m"] / 2
+    result = CliRunner().invoke(app, ["spring", "--json", "--no-cache", "--set", f"flow.pipe_radius={h} m",
+                                      "--set", f"flow.flow_speed={row['max_flow_speed_m_per_s']} m/s",
+                                      "--set", f"pipe.radius_min={h} m"])
+    assert result.exit_code in (0, 1), result.stderr
+    first = json.loads(result.stdout)["curve"][0]
+    assert first["pipe_radius_m"] == pytest.approx(h, rel=1e-12)
+    assert row["rolling_margin"] == pytest.approx(first["rolling_margin"], rel=1e-9)

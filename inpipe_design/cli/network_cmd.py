@@ -26,7 +26,7 @@ EXIT_BAD_INPUT = 2
 
 NetworkArg = Annotated[str, typer.Argument(
     help="EPANET .inp file, or the name of a network in WNTR's library (Net1, Net2, Net3, Net6, ky4, ky10 ...).",
-    show_default=False, metavar="NETWORK")]
+    show_default=False)]
 FromOpt = Annotated[str | None, typer.Option("--from", help="Plan a route from this node (EPANET id); needs --to.",
                                              show_default=False, metavar="NODE")]
 ToOpt = Annotated[str | None, typer.Option("--to", help="End node of the route (EPANET id).", show_default=False,
