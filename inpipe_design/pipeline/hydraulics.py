@@ -57,7 +57,7 @@ class NetworkHydraulics:
 
     def step_at(self, time_s: float) -> int:
         """The report step whose flows hold at ``time_s`` [s] after the start; past the last step, wrapped."""
-        step = int(np.floor(time_s / self.report_step_s + 1e-9))
+        step = max(int(np.floor((time_s - self.times_s[0]) / self.report_step_s + 1e-9)), 0)
         return step if step < len(self.times_s) else step % self.period_steps
 
 
