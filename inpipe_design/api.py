@@ -77,7 +77,7 @@ def _check_steps(steps: Iterable[str] | None) -> list[str] | None:
     from inpipe_design.pipeline.design import all_steps
 
     names = [steps] if isinstance(steps, str) else list(steps)
-    known = [spec.name for spec in all_steps()]  # the chain and the steps outside it (region)
+    known = [spec.name for spec in all_steps()]  # the chain and the steps outside it (region, network)
     unknown = [n for n in names if n not in known]
     if unknown:
         raise ConfigError(f"steps: unknown step '{unknown[0]}'; steps: {', '.join(known)}")

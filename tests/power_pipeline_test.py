@@ -19,7 +19,7 @@ def test_spring_does_not_need_the_battery_and_the_pack_gives_the_supply():
     # limit and the simulation, so the battery step now comes before them (before: motor, then battery).
     assert step_spec("spring").needs == ("drag",)
     assert registry.STEP_ORDER == ["drag", "spring", "battery", "motor", "pid", "dynamics", "lqr", "simulate"]
-    assert [s.name for s in registry.EXTRA_STEPS] == ["region"]
+    assert [s.name for s in registry.EXTRA_STEPS] == ["region", "network"]
     assert set(step_spec("battery").needs) == {"drag", "spring"}
     assert set(step_spec("motor").needs) == {"drag", "spring", "battery"}
     assert set(step_spec("pid").needs) == {"battery"}
