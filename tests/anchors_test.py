@@ -104,8 +104,9 @@ def _brute_force_potential(phi, psi, p: ModelParameters):
 
 
 @pytest.fixture(scope="module")
-def model(tmp_path_factory):
-    return load_model(root=tmp_path_factory.mktemp("dyn-cache"))
+def model():
+    """The session's derived model (tests/conftest.py, ``derived_model_cache``)."""
+    return load_model()
 
 
 @pytest.mark.parametrize("e_a, e_b", [(0.004, 0.012), (0.0, 0.02)])

@@ -85,7 +85,7 @@ def test_to_json_and_write_report(tmp_cache, tmp_path):
 
 def test_calc_exports_follow_the_modules():
     modules = ["battery", "constants", "drag", "geometry", "materials", "motor", "pins", "spring",
-               "spring_design", "steps", "traction", "water", "search", "spring_batch"]
+               "spring_design", "steps", "traction", "water", "search", "spring_batch", "network"]
     expected = set()
     for name in modules:
         module = importlib.import_module(f"inpipe_design.calc.{name}")

@@ -92,6 +92,7 @@ def test_static_press_with_gravity(design, which):
     assert vertical == pytest.approx(p.mass * p.gravity, rel=0.01)
 
 
+@pytest.mark.slow
 def test_cosim_command_json_and_bad_input(tmp_path):
     args = [sys.executable, "-m", "inpipe_design", "cosim", "--phi0", "-4 deg", "--psi0", "-3 deg", "--velocity",
             "0.1 m/s", "--duration", "0.2 s"]

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import pytest
+
 from inpipe_design.dynamics import cache
 from inpipe_design.dynamics import model as model_module
 from inpipe_design.dynamics.model import load_model
 
 
+@pytest.mark.slow  # two fresh derivations
 def test_cache_reuse_corruption_and_stale_entries(tmp_path):
     model_module._LOADED.clear()
     first = load_model(root=tmp_path)

@@ -29,8 +29,9 @@ GAMMA = np.radians([90.0, 210.0, 330.0])
 
 
 @pytest.fixture(scope="module")
-def model(tmp_path_factory):
-    return load_model(root=tmp_path_factory.mktemp("dyn-cache"))
+def model():
+    """The session's derived model (tests/conftest.py, ``derived_model_cache``)."""
+    return load_model()
 
 
 def _rotation(phi, psi):

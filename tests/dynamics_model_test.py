@@ -23,8 +23,9 @@ TILTED = PAPER_LIKE.with_(inclination=0.3, com_offset=0.04, wheel_damping=2e-3)
 
 
 @pytest.fixture(scope="module")
-def model(tmp_path_factory):
-    return load_model(root=tmp_path_factory.mktemp("dyn-cache"))
+def model():
+    """The session's derived model (tests/conftest.py, ``derived_model_cache``)."""
+    return load_model()
 
 
 def _fd_jacobian(fun, z0, h=1e-6):

@@ -310,6 +310,7 @@ def test_fuzz_cli_spring_with_one_set(tmp_path_factory, value, path):
         assert out.is_dir()
 
 
+@pytest.mark.slow
 @settings(max_examples=3, deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                                  HealthCheck.function_scoped_fixture])
 @given(path=st.sampled_from(RAW_PATHS), value=scalars)

@@ -115,6 +115,7 @@ def test_4_an_edited_row_is_evaluated_again_and_counted(finished, plan, monkeypa
     assert "1 of this sweep's points are evaluated again" in warnings[0]
 
 
+@pytest.mark.slow
 def test_4_the_cli_reports_the_rejected_rows(tmp_path, tmp_cache):
     spec = tmp_path / "spec.yaml"
     spec.write_text(textwrap.dedent(GRID), encoding="utf-8")
@@ -168,6 +169,7 @@ def test_16_a_row_holding_only_its_point_id_is_not_a_result(finished, plan, monk
     assert not outcome.frame["input.robot.mass_kg"].isna().any()
 
 
+@pytest.mark.slow
 def test_16_cli_figures_and_csv_are_complete(tmp_path, tmp_cache):
     spec = tmp_path / "spec.yaml"
     spec.write_text(textwrap.dedent(GRID), encoding="utf-8")

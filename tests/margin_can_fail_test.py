@@ -197,6 +197,11 @@ CASES: dict[str, Case] = {
 NO_CASE_KNOWN: dict[str, str] = {}
 
 
+@pytest.fixture(autouse=True)
+def _shared(shared_cache):
+    """The cases share the session's step cache (the unperturbed steps are computed once)."""
+
+
 def normalised(name: str) -> str:
     """``sim.exp-1.body_rate`` -> ``sim.*.body_rate``; ``lqr.input2.phase_margin`` -> ``lqr.input*.phase_margin``."""
     if name.startswith("sim."):
@@ -211,20 +216,23 @@ def _failing(overrides: tuple[str, ...], steps) -> tuple[set[str], set[str]]:
     return {normalised(m.name) for m in result.run.margins if not m.passed}, names
 
 
-def test_every_gated_margin_has_a_case():
-    result = run_design(PAPER_YAML, cache=True, figures=False)
-    names = {normalised(m.name) for m in result.run.margins}
+@pytest.mark.slow
+def test_every_gated_margin_has_a_case(paper_design_run):
+    """Every margin of the bundled design's whole chain (the session's run, region map included) has a case."""
+    document = paper_design_run.document
+    names = {normalised(m["name"]) for m in document["margins"]}
     covered = set().union(*(c.fails for c in CASES.values())) | set(NO_CASE_KNOWN)
     assert names - covered == set(), "gated margins without a case in tests/margin_can_fail_test.py"
     assert covered - names == set(), "cases for margins the design no longer has"
-    assert result.passed  # the cases perturb a passing design
+    assert document["passed"]  # the cases perturb a passing design
 
 
 def test_coupled_cases_say_why():
     assert [key for key, c in CASES.items() if len(c.fails) > 1 and not c.why] == []
 
 
-@pytest.mark.parametrize("key", list(CASES))
+@pytest.mark.parametrize("key", [pytest.param(key, marks=pytest.mark.slow) if CASES[key].steps == ("region",) else key
+                                 for key in CASES])
 def test_the_case_fails_exactly_its_margins(key):
     c = CASES[key]
     failing, names = _failing(c.overrides, c.steps or (SIM_STEPS if c.sim else NON_SIM_STEPS))

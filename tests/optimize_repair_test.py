@@ -79,6 +79,7 @@ def test_repair_plan_simulates_only_the_failed_scenarios(tmp_path):
     assert len(plan.base_si["scenarios"]) > 1  # the plan itself keeps every scenario
 
 
+@pytest.mark.slow
 def test_repair_walks_back_to_the_edge_of_the_verify_margins(tmp_path):
     from inpipe_design.optimize.runner import run_optimize
 
@@ -105,6 +106,7 @@ def test_repair_walks_back_to_the_edge_of_the_verify_margins(tmp_path):
     assert "moved toward the start point" in written["spring"]["stiffness"]["source"]
 
 
+@pytest.mark.slow
 def test_repair_none_keeps_the_failed_verify(tmp_path):
     from inpipe_design.optimize.runner import run_optimize
 

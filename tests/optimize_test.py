@@ -80,6 +80,7 @@ def test_minimize_stiffness_lands_on_k_required(cli, tmp_path):
     assert document["constraints"] == ["spring.rolling_margin"]
 
 
+@pytest.mark.slow
 def test_outputs_and_optimized_design_file(cli, tmp_path):
     spec = _spec(tmp_path, {
         "set": {"robot.traction_per_wheel": "6 N"},
@@ -188,6 +189,7 @@ def test_fixed_wire_diameter_is_checked(cli):
     assert result.exit_code == 2 and "spring.design.wire_diameter = 9 mm" in result.stderr
 
 
+@pytest.mark.slow
 def test_inpipe_design_passes_on_optimized_yaml(tmp_path, monkeypatch):
     """The optimum of a spring problem through the whole chain (simulation included): ``inpipe design`` exits 0.
 
@@ -218,6 +220,7 @@ def test_inpipe_design_passes_on_optimized_yaml(tmp_path, monkeypatch):
     assert design.exit_code == 0, design.stdout + design.stderr
 
 
+@pytest.mark.slow
 def test_dask_executor_gives_the_serial_history(cli, tmp_path):
     spec = _spec(tmp_path, {
         "set": {"robot.traction_per_wheel": "6 N"},

@@ -179,6 +179,7 @@ def test_small_map_matches_single_runs_of_the_same_points(small_map):
     assert len(table) == 9 and set(table["class"]) == seen
 
 
+@pytest.mark.slow
 def test_the_map_side_by_side_is_the_serial_map(small_map):
     """Two velocities in chunks of 4 runs: 3 batches a velocity and pass, side by side on two processes where this
     process may fork (sim/parallel.py), one after another with ``simulation.workers=1``: the same classes, events

@@ -257,6 +257,7 @@ def paper_runs(paper_loop):
                               drag=done["drag"].payload)
 
 
+@pytest.mark.slow
 def test_paper_scenarios_run_at_both_supplies(paper_loop, paper_runs):
     config, done, setup = paper_loop
     results, integrator = paper_runs
@@ -287,12 +288,14 @@ def test_paper_scenarios_run_at_both_supplies(paper_loop, paper_runs):
     assert integrator["fixed_step_s"] == config.simulation.fixed_step == 5e-3
 
 
+@pytest.mark.slow
 def test_paper_scenarios_pass(paper_runs):
     results, _ = paper_runs
     failed = [m.name for r in results if r.scenario.gate for m in r.margins if not m.passed]
     assert not failed, failed
 
 
+@pytest.mark.slow
 def test_lateral_friction_holds_the_tilt_of_the_paper_scenarios(friction_loop):
     """Behaviour changed by issue 11, item 3 (docs/model.md, section 7b): the paper design fails its tilted
     scenarios. Hand check of why: the most the motors can tilt the body with is the stall torque

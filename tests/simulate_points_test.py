@@ -54,6 +54,7 @@ def _metrics(result):
     return {s.scenario.name: s.metrics.to_dict() for s in result.payload.scenarios}
 
 
+@pytest.mark.slow
 def test_stacked_points_equal_the_scalar_step(configs, upstream):
     stacked = simulate_points(configs, upstream)
     for config, done, result in zip(configs, upstream, stacked, strict=True):

@@ -62,8 +62,10 @@ def test_dask_own_local_cluster_identical_to_serial(plan, serial, tmp_path):
     pd.testing.assert_frame_equal(frame, serial)
 
 
+@pytest.mark.slow  # a fresh derivation
 def test_symbolic_model_is_derived_once_not_per_worker(tmp_path, tmp_cache, monkeypatch):
     """Empty cache: the parent derives the model once (at the first point) before dispatch; workers only load it."""
+    monkeypatch.setenv("INPIPE_DYNAMICS_CACHE_DIR", str(tmp_cache / "dynamics"))  # not the session's derived model
     import inpipe_design.sweep.runner as runner_module
     from inpipe_design.dynamics import cache as model_cache
     from inpipe_design.pipeline.design import STEP_ORDER
