@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 from inpipe_design.config import config_to_si_dict, load_config
 from inpipe_design.config.units import DIMENSIONS, UnitParseError, parse_quantity
 from inpipe_design.errors import InpipeError
-from inpipe_design.sweep.store import STORE_NAME, PointStore, row_checksum
+from inpipe_design.sweep.store import LEGACY_STORE_NAME, PointStore, row_checksum
 
 #: Time one in-process example may take (they take milliseconds).
 EXAMPLE_DEADLINE_S = 5
@@ -233,7 +233,7 @@ json_values = st.recursive(st.one_of(st.none(), st.booleans(), st.integers(), st
 
 @st.composite
 def store_lines(draw) -> tuple[bytes, dict | None]:
-    """One line of points.jsonl and, when it is a valid row, the row it must load as.
+    """One line of an earlier version's points.jsonl and, when it is a valid row, the row it must load as.
 
     Kinds: 0 a complete row with its checksum; 1 a row with a wrong checksum, perhaps with a bad byte; 2 a row
     with its checksum but perhaps without some of the verdict columns; 3 random bytes.
@@ -258,7 +258,7 @@ def store_lines(draw) -> tuple[bytes, dict | None]:
 def test_fuzz_store_rows_load_without_error_and_only_valid_rows_count(tmp_path_factory, lines, cut):
     folder = tmp_path_factory.mktemp("store")
     data = b"".join(line for line, _ in lines)
-    (folder / STORE_NAME).write_bytes(data[:-1] if cut and data else data)  # a last line without its newline
+    (folder / LEGACY_STORE_NAME).write_bytes(data[:-1] if cut and data else data)  # a last line without its newline
     store = PointStore(folder)
     with deadline(EXAMPLE_DEADLINE_S):
         rows = store.load()
@@ -267,6 +267,31 @@ def test_fuzz_store_rows_load_without_error_and_only_valid_rows_count(tmp_path_f
     assert all(point in expected or point in store.rejected for point in
                {r.get("point_id") for r in (_json(line) for line, _ in lines) if isinstance(r, dict)}
                if isinstance(point, str))
+
+
+@MEDIUM
+@given(rows=st.lists(st.fixed_dictionaries(REQUIRED, optional={"input.x": st.floats(), "output.y": json_values,
+                                                                "output.z": json_values}), min_size=1, max_size=6))
+def test_fuzz_chunk_rows_round_trip_exactly(tmp_path_factory, rows):
+    """Any rows (mixed-type and nested values included) come back from their chunk as they went in; a key a row
+    lacked comes back as None when another row of the chunk has it."""
+    folder = tmp_path_factory.mktemp("chunks")
+    rows = [{**row, "point_id": f"p{i}"} for i, row in enumerate(rows)]
+    with PointStore(folder) as store:
+        store.append(rows)
+    with deadline(EXAMPLE_DEADLINE_S):
+        loaded = PointStore(folder).load()
+    keys = list(dict.fromkeys(key for row in rows for key in row))
+    for row in rows:
+        back = loaded[row["point_id"]]
+        assert list(back) == keys
+        for key in keys:
+            value, got = row.get(key), back[key]
+            if isinstance(value, float) and math.isnan(value):
+                assert isinstance(got, float) and math.isnan(got), key
+            else:
+                assert got == value and type(got) is type(value) or (value is None and got is None) or \
+                    (isinstance(value, int) and not isinstance(value, bool) and got == value), (key, value, got)
 
 
 def _json(line: bytes):
@@ -289,6 +314,7 @@ cli_values = st.one_of(
 )
 
 
+@pytest.mark.slow
 @settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                                  HealthCheck.function_scoped_fixture])
 @given(value=cli_values, path=st.sampled_from(["robot.mass", "pipe.friction_coefficient", "spring.stiffness"]))

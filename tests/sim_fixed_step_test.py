@@ -67,6 +67,7 @@ def test_fastest_mode_is_the_back_emf_damping_by_hand(paper_setup):
     assert trace.integrator["fastest_mode_per_s"] * 5e-3 < 0.5
 
 
+@pytest.mark.slow
 def test_default_step_error_against_the_adaptive_solver(paper_setup, reference):
     fixed = _tilts(dataclasses.replace(paper_setup, method="RK4"))
     adaptive = _tilts(dataclasses.replace(paper_setup, method="RK45"))

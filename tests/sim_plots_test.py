@@ -33,6 +33,9 @@ STEEPER_EXP_2 = ("scenarios.4.phi0=-20 deg", "scenarios.4.psi0=-14 deg",
                  "sensors.encoder.speed_method=last_period", "control.trajectory.tilt_feedforward=linear")
 
 
+# The module simulates a design of its own (a spring of its own: the chain from the spring step on).
+pytestmark = pytest.mark.slow
+
 #: The scenarios these tests need: the lost exp-2 and radius-min, and two gated runs the axes follow.
 KEPT = ("exp-1", "exp-2", "sim-0.35", "radius-min")
 

@@ -99,6 +99,7 @@ def _runs(counts, subset=None):
                        disturbances=[disturbances[i] for i in index])
 
 
+@pytest.mark.slow
 def test_the_stacked_closed_loop_runs_each_design_as_alone(setups):
     # The runs share the adaptive step control: with tight tolerances both integrations are near the exact
     # solution, so the traces agree far below the loop's own precision (here 1e-6 deg).

@@ -83,6 +83,7 @@ def test_the_points_really_differ(configs, upstream):
     assert all(math.isfinite(e) for e in entries)
 
 
+@pytest.mark.slow
 def test_run_steps_batch_takes_the_stacked_path_and_keeps_point_errors(configs):
     bad = load_config(None, [SCENARIOS.replace('pipe_radius: "8 in"', 'pipe_radius: "30 in"')])
     points = run_steps_batch([*configs[:2], bad], ["simulate"])

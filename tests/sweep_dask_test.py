@@ -56,6 +56,7 @@ def test_dask_scheduler_address_identical_to_serial(plan, serial, tmp_path):
     pd.testing.assert_frame_equal(frame, serial)
 
 
+@pytest.mark.slow
 def test_dask_own_local_cluster_identical_to_serial(plan, serial, tmp_path):
     # No address: the sweep starts (and stops) its own LocalCluster of worker processes.
     frame = run_sweep(plan, tmp_path, executor="dask", workers=1, chunk_size=4).frame

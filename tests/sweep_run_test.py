@@ -14,7 +14,7 @@ from inpipe_design.config.loader import load_config
 from inpipe_design.pipeline.design import STEP_ORDER, run_until
 from inpipe_design.sweep.runner import run_sweep
 from inpipe_design.sweep.spec import load_sweep_spec
-from inpipe_design.sweep.store import STORE_NAME
+from inpipe_design.sweep.store import STORE_NAME, chunk_paths
 from inpipe_design.verify.stats import margin_drivers, wilson_interval, worst_cases
 
 G0 = 9.80665  # standard gravity [m/s^2], exact by definition
@@ -114,7 +114,7 @@ def test_montecarlo_sweep_rows_and_report(tmp_path, cli):
             robot.mass: {normal: {mean: "2 kg", std: "0.3 kg"}}
         """), encoding="utf-8")
     out = tmp_path / "out"
-    result = cli("sweep", spec, "--out", out, "--json", "--quiet")
+    result = cli("sweep", spec, "--out", out, "--json", "--quiet", "--csv")
     assert result.exit_code in (0, 1), result.output
     document = json.loads(result.stdout)
     frame = pd.read_parquet(out / "results.parquet")
@@ -171,11 +171,10 @@ def test_interrupted_sweep_resumes_without_rerunning(tmp_path, monkeypatch):
     monkeypatch.setattr(evaluate_module, "evaluate_point", interrupt)
     with pytest.raises(KeyboardInterrupt):
         run_sweep(plan, out, chunk_size=1)
-    stored = (out / STORE_NAME).read_text(encoding="utf-8").splitlines()
-    assert len(stored) == 3  # the three points finished before the interrupt are kept
-    # A half-written line (killed mid-write) must not break the resume.
-    with (out / STORE_NAME).open("a", encoding="utf-8") as handle:
-        handle.write('{"point_id": "cut sh')
+    chunks = chunk_paths(out)
+    assert len(chunks) == 3  # the three points finished before the interrupt are kept, a chunk each
+    # A chunk a killed process was still writing stays under its temporary name and must not break the resume.
+    (out / STORE_NAME / ".chunk-cut.tmp").write_bytes(chunks[0].read_bytes()[:100])
 
     counter = _Interrupt(real)
     monkeypatch.setattr(evaluate_module, "evaluate_point", counter)

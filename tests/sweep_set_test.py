@@ -37,7 +37,8 @@ def test_set_applies_to_every_point(cli, tmp_path):
                  "--set", "pipe.friction_coefficient=0.5", "--out", out, "--quiet", "--json")
     assert result.exit_code in (0, 1), result.output
     assert json.loads(result.stdout)["points"] == 2
-    frame = pd.read_csv(out / "results.csv")
+    frame = pd.read_parquet(out / "results.parquet")
+    assert not (out / "results.csv").exists()  # written only with --csv or the spec's outputs: [csv]
     assert frame["output.spring.normal_force_required_N"].to_numpy() == pytest.approx([12.0, 12.0])
     assert frame["output.spring.top_wheel_normal_force_required_N"].to_numpy() == pytest.approx(
         12.0 + frame["input.robot.mass_kg"].to_numpy() * G0)

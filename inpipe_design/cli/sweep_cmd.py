@@ -144,11 +144,17 @@ def sweep(
     chunk_size: Annotated[int | None, typer.Option("--chunk-size", help="Points per task (default: automatic).",
                                                    show_default=False, metavar="N")] = None,
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
+    csv: Annotated[bool, typer.Option("--csv", help="Also write results.csv (results.parquet is always written; "
+                                      "the spec's `outputs: [csv]` does the same).")] = False,
     set_: SetOpt = None,
     as_json: JsonOpt = False,
     debug: DebugOpt = False,
 ) -> None:
     """Evaluate a grid and/or Monte Carlo sweep of design points; resumable, one row per point.
+
+    Finished points are kept in DIR/points/ (Arrow chunks, each named by its checksum: an interrupted sweep keeps
+    them, an edited or damaged chunk is evaluated again; a points.jsonl of earlier versions is still resumed). The
+    results are DIR/results.parquet, and DIR/results.csv with --csv or the spec's `outputs: [csv]`.
 
     --set KEY=VALUE applies to the base design of every point (as the spec's own `set` section); without --out
     such a run writes reports/sweeps/<name>--<hash of the overrides>/.
@@ -168,7 +174,7 @@ def sweep(
         try:
             with _Bar(f"sweep {plan.name}", enabled=not quiet and not as_json) as bar:
                 outcome = run_sweep(plan, folder, executor=executor, workers=workers, scheduler=scheduler,
-                                    chunk_size=chunk_size, progress=bar)
+                                    chunk_size=chunk_size, progress=bar, csv=True if csv else None)
         except KeyboardInterrupt:
             err(f"interrupted: the finished points are kept in {folder / STORE_NAME}; "
                 f"run the same command again to resume")

@@ -68,8 +68,9 @@ def _unique_pending(points: list[SweepPoint], stored: dict[str, Any]) -> list[Sw
 
 def run_sweep(plan: SweepPlan, out: Path, *, executor: str = "serial", workers: int | None = None,
               scheduler: str | None = None, client: Any = None, chunk_size: int | None = None,
-              progress: Progress | None = None) -> SweepOutcome:
-    """Evaluate every point of ``plan`` not yet in ``out``'s store; write results.parquet and results.csv."""
+              progress: Progress | None = None, csv: bool | None = None) -> SweepOutcome:
+    """Evaluate every point of ``plan`` not yet in ``out``'s store; write results.parquet, and results.csv when
+    ``csv`` (None: when the spec's ``outputs`` lists ``csv``)."""
     out = Path(out)
     points = expand_points(plan)
     store = PointStore(out)
@@ -78,8 +79,9 @@ def run_sweep(plan: SweepPlan, out: Path, *, executor: str = "serial", workers: 
     rejected = sum(1 for p in pending if p.point_id in store.rejected)
     ignored = len(store.rejected) + store.unreadable
     if ignored:  # one line on stderr (logging's last-resort handler when the caller configured none)
-        _log.warning(f"warning: {store.path}: {ignored} stored row(s) failed their checksum or were incomplete "
-                     f"(edited or damaged) and were ignored; {rejected} of this sweep's points are evaluated again")
+        _log.warning(f"warning: {store.path}: {ignored} stored row(s) or chunk(s) failed their checksum or were "
+                     f"incomplete (edited or damaged) and were ignored; {rejected} of this sweep's points are "
+                     f"evaluated again")
     context = make_context(plan)
     done = len(points) - sum(1 for p in points if p.point_id not in stored)
     if progress is not None:
@@ -135,6 +137,6 @@ def run_sweep(plan: SweepPlan, out: Path, *, executor: str = "serial", workers: 
             row.update(point_index=point.index, grid_index=point.grid_index, sample=point.sample)
             rows.append(row)
         frame = rows_to_frame(rows)
-        files = write_results(frame, out)
+        files = write_results(frame, out, csv=("csv" in plan.outputs) if csv is None else csv)
     return SweepOutcome(frame=frame, points=len(points), evaluated=len(pending), reused=len(points) - len(pending),
                         files=files, rejected=rejected)

@@ -126,6 +126,8 @@ class SweepSpec(_Strict):
     montecarlo: MonteCarlo | None = None
     record: Record = Field(default_factory=Record)
     plot_outputs: list[str] = Field(default_factory=list)
+    #: Result files besides results.parquet (always written): ``csv`` adds results.csv.
+    outputs: list[Literal["csv"]] = Field(default_factory=list)
     max_points: int = Field(default=DEFAULT_MAX_POINTS, ge=1, le=MAX_POINTS_LIMIT)
 
     @model_validator(mode="after")
@@ -177,6 +179,7 @@ class SweepPlan:
     record_margins: tuple[str, ...] | None
     description: str = ""
     plot_outputs: tuple[str, ...] = ()
+    outputs: tuple[str, ...] = ()
     lines: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -324,7 +327,8 @@ def plan_from_raw(raw: dict, *, origin: str = "<sweep>", lines: dict | None = No
         steps=steps, grid=tuple(grid), combine=spec.combine, montecarlo=montecarlo,
         record_outputs=tuple(spec.record.outputs) if spec.record.outputs is not None else None,
         record_margins=tuple(spec.record.margins) if spec.record.margins is not None else None,
-        description=spec.description, plot_outputs=tuple(spec.plot_outputs), lines=lines,
+        description=spec.description, plot_outputs=tuple(spec.plot_outputs), outputs=tuple(spec.outputs),
+        lines=lines,
     )
 
 
