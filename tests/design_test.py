@@ -526,15 +526,17 @@ def test_every_step_declares_every_config_key_it_reads(shared_cache, paper_path,
 def test_previous_folder_left_aside_by_a_killed_swap_is_restored(tmp_path):
     """A run killed between the two renames of the fallback swap leaves only ``.<name>.old-*``: the next run,
     even one that fails, puts the previous report back first."""
-    from inpipe_design.report.output import swapped_folder
+    from inpipe_design.report.output import ASIDE_MARKER, swapped_folder
 
-    aside = tmp_path / ".report.old-killed"
+    aside = tmp_path / ".report.old-k1lled00"
     aside.mkdir()
     (aside / "results.json").write_text("previous")
+    (aside / ASIDE_MARKER).write_text("")  # the swap marks the folder it moves aside
     with pytest.raises(RuntimeError), swapped_folder(tmp_path / "report"):
         raise RuntimeError("this run fails too")
     assert (tmp_path / "report" / "results.json").read_text() == "previous"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
+    assert sorted(p.name for p in (tmp_path / "report").iterdir()) == ["results.json"]
 
 
 def test_every_declared_config_key_exists(paper_path):

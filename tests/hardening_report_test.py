@@ -15,7 +15,7 @@ from inpipe_design.config import load_config
 from inpipe_design.pipeline.cache import StepCache
 from inpipe_design.pipeline.run import run_design
 from inpipe_design.report.folder import REPORT_MARKER
-from inpipe_design.report.output import stale_partials, swapped_folder
+from inpipe_design.report.output import BUILDING_MARKER, stale_partials, swapped_folder
 
 
 def test_a_flipped_byte_in_a_step_cache_entry_is_a_rebuild_not_a_use(tmp_path):
@@ -89,9 +89,10 @@ def test_out_dot_inside_a_report_folder_is_bad_input(tmp_path):
 
 def test_stale_partial_folders_of_killed_runs_are_cleaned_up(tmp_path):
     target = tmp_path / "report"
-    stale = tmp_path / ".report.partial-killed"
+    stale = tmp_path / ".report.partial-k1lled00"
     stale.mkdir()
     (stale / "results.json").write_text("{}")
+    (stale / BUILDING_MARKER).write_text("")
     old = time.time() - 3600
     os.utime(stale, (old, old))
     assert stale_partials(target) == [stale]

@@ -23,6 +23,8 @@ MAX_NAME_LENGTH = 100
 NAME_RULE = (f"letters, digits, '_', '-' and '.' (not only dots), at most {MAX_NAME_LENGTH} characters; "
              f"it becomes a file or folder name")
 _NAME = re.compile(r"[A-Za-z0-9_.-]+")
+#: The hidden folders the output writers make next to a target (report/output.py): no design may be named so.
+_WORKING_NAME = re.compile(r"\..+\.(partial|old)-.*|\.staging-.*")
 
 
 class Section(BaseModel):
@@ -103,6 +105,9 @@ def _check_name(value: Any) -> str:
         raise ValueError(f"the character {bad!r} is not allowed in a name; use {NAME_RULE}")
     if set(value) == {"."}:
         raise ValueError(f"'{value}' names a folder itself, not a new one; use {NAME_RULE}")
+    if _WORKING_NAME.fullmatch(value):
+        raise ValueError(f"'{value}' has the form of the writers' working folders (.<name>.partial-*, "
+                         f".<name>.old-*, .staging-*); use another name")
     return value
 
 

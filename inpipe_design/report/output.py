@@ -8,9 +8,11 @@ midway leaves the target folder as it was.
 from __future__ import annotations
 
 import ctypes
+import glob
 import json
 import math
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -94,11 +96,30 @@ def _exchange(first: Path, second: Path) -> bool:
     return status == 0  # EINVAL (file system without it), ENOSYS: fall back to two renames
 
 
+#: Written into a folder while this module builds it (removed before the swap): only a folder holding it is
+#: ever taken for a killed run's leftover, so a user's own ``.<name>.partial-...`` folder is never deleted.
+BUILDING_MARKER = ".inpipe-building"
+#: Written into the previous folder just before it is moved aside by the two-rename swap: only a folder holding
+#: it is ever restored as the orphan of a killed run.
+ASIDE_MARKER = ".inpipe-aside"
+#: The random part ``tempfile.mkdtemp`` appends to a prefix.
+_TEMP_SUFFIX = re.compile(r"[a-z0-9_]{8}")
+
+
+def _ours(folder: Path, kind: str, target: Path, marker: str) -> bool:
+    """Whether ``folder`` is a ``.<name>.<kind>-XXXXXXXX`` folder this module made (name pattern and marker)."""
+    prefix = f".{target.name}.{kind}-"
+    return (folder.name.startswith(prefix) and _TEMP_SUFFIX.fullmatch(folder.name[len(prefix):]) is not None
+            and not folder.is_symlink() and folder.is_dir() and (folder / marker).is_file())
+
+
 def stale_partials(target: Path) -> list[Path]:
     """``.<name>.partial-*`` folders next to ``target`` left by runs that were killed while building (SIGKILL
-    skips the clean-up): older than this process, so no running writer of this process owns them."""
+    skips the clean-up): made by this module (they hold :data:`BUILDING_MARKER`) and older than this process,
+    so no running writer of this process owns them."""
     started = _process_start_time()
-    return [p for p in target.parent.glob(f".{target.name}.partial-*") if p.is_dir() and p.stat().st_mtime < started]
+    return [p for p in target.parent.glob(f".{glob.escape(target.name)}.partial-*")
+            if _ours(p, "partial", target, BUILDING_MARKER) and p.stat().st_mtime < started]
 
 
 def _process_start_time() -> float:
@@ -118,9 +139,11 @@ def _restore_orphaned(target: Path) -> None:
     folder aside as ``.<name>.old-*``: put it back before anything else."""
     if target.exists():
         return
-    orphans = sorted(target.parent.glob(f".{target.name}.old-*"), key=lambda p: p.stat().st_mtime)
+    orphans = sorted((p for p in target.parent.glob(f".{glob.escape(target.name)}.old-*")
+                      if _ours(p, "old", target, ASIDE_MARKER)), key=lambda p: p.stat().st_mtime)
     if orphans:
         os.replace(orphans[-1], target)
+        (target / ASIDE_MARKER).unlink(missing_ok=True)
 
 
 @contextmanager
@@ -143,7 +166,9 @@ def swapped_folder(target: Path):
     os.umask(umask)
     os.chmod(building, 0o777 & ~umask)  # mkdtemp makes it private; a report folder is an ordinary folder
     try:
+        (building / BUILDING_MARKER).write_text("inpipe-design: a folder being built\n", encoding="utf-8")
         yield building
+        (building / BUILDING_MARKER).unlink()
     except BaseException:
         shutil.rmtree(building, ignore_errors=True)
         raise
@@ -155,11 +180,14 @@ def swapped_folder(target: Path):
         if target.exists():
             aside = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=target.parent))
             aside.rmdir()  # only the unique name is wanted; rename needs it absent
+            (target / ASIDE_MARKER).write_text("inpipe-design: the previous folder, moved aside\n", encoding="utf-8")
             os.replace(target, aside)
         os.replace(building, target)
     except BaseException:
         if aside is not None and aside.exists() and not target.exists():
             os.replace(aside, target)
+        if target.is_dir():
+            (target / ASIDE_MARKER).unlink(missing_ok=True)
         shutil.rmtree(building, ignore_errors=True)
         raise
     if aside is not None:
