@@ -66,3 +66,66 @@ def test_a_users_dot_partial_folder_is_not_a_stale_partial(tmp_path):
 def test_a_design_name_of_the_writers_working_folders_is_refused(name):
     with pytest.raises(ConfigError, match="working folders"):
         load_config(None, [f"name={name}"])
+
+
+REPO = Path(__file__).resolve().parents[1]
+PAPER = REPO / "configs" / "paper.yaml"
+
+
+def _optimize_spec(tmp_path: Path, verify: object = ("spring",)) -> Path:
+    import yaml
+
+    path = tmp_path / "spec.yaml"
+    path.write_text(yaml.safe_dump({
+        "base": str(PAPER), "set": {"robot.traction_per_wheel": "6 N"},
+        "variables": {"spring.stiffness": {"low": "20 kN/m", "high": "80 kN/m"}},
+        "objective": {"minimize": "spring.stiffness_chosen_N_per_m"}, "constraints": ["spring.rolling_margin"],
+        "steps": ["spring"], "verify": list(verify) if verify != "none" else "none", "method": "slsqp"}, sort_keys=False), encoding="utf-8")
+    return path
+
+
+@pytest.fixture
+def no_search(monkeypatch):
+    """Fail the test if the optimizer's search starts (the output folder must be refused before it)."""
+    def refuse(*args, **kwargs):
+        raise AssertionError("the search ran before the output folder was checked")
+
+    monkeypatch.setattr("inpipe_design.optimize.runner.run_optimizer", refuse)
+
+
+def test_optimize_does_not_replace_a_users_files_in_its_out_folder(cli, tmp_path, no_search):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "optimized.yaml").write_text("my own design\n")
+    (out / "history.csv").write_text("my,own\n")
+    result = cli("optimize", _optimize_spec(tmp_path), "--out", out)
+    assert result.exit_code == 2, result.stdout + result.stderr
+    assert f"--out {out}" in result.stderr and "not an inpipe optimize folder" in result.stderr
+    assert (out / "optimized.yaml").read_text() == "my own design\n"
+    assert (out / "history.csv").read_text() == "my,own\n"
+
+
+@pytest.mark.parametrize("out", ["/proc/inpipe-x", "/proc/inpipe-x/y"])
+def test_optimize_into_a_folder_that_cannot_be_written_fails_before_the_search(cli, tmp_path, no_search, out):
+    result = cli("optimize", _optimize_spec(tmp_path), "--out", out)
+    assert result.exit_code == 2, result.stdout + result.stderr
+    assert result.stderr.strip().splitlines() == [result.stderr.strip()]
+    assert f"--out {out}: cannot write there" in result.stderr
+
+
+def test_optimize_killed_while_writing_leaves_the_previous_results_whole(cli, tmp_path, monkeypatch):
+    out = tmp_path / "out"
+    spec = _optimize_spec(tmp_path, verify="none")
+    assert cli("optimize", spec, "--out", out).exit_code == 0
+    with (out / "optimized.yaml").open("a") as stream:
+        stream.write("# the previous run's optimum\n")
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+
+    def killed(*args, **kwargs):
+        raise KeyboardInterrupt  # stands for SIGKILL during the verify run: nothing after this point runs
+
+    # the new optimum is written, then the run dies before the comparison: the folder is the previous one
+    monkeypatch.setattr("inpipe_design.optimize.runner.comparison_rows", killed)
+    assert cli("optimize", spec, "--out", out).exit_code == 130
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == []

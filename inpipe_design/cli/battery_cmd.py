@@ -23,7 +23,7 @@ def battery(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = Fa
             no_cache: NoCacheOpt = False, debug: DebugOpt = False) -> None:
     """Battery for the target duration at the extreme condition: every iteration, margins, paper check."""
     with guarded(debug):
-        cfg = load(config, set_)
+        cfg = load(config, set_, out=out)
         # The motor point against the selected pack's supply comes after it.
         results = run_chain(cfg, "motor", no_cache=no_cache, figures=("battery", "motor") if out else ())
         drag, result, motor = results["drag"], results["battery"], results["motor"]

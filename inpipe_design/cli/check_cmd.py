@@ -77,6 +77,10 @@ def check(configs: ConfigsArg = None, set_: SetOpt = None, junit: JunitOpt = Non
     input (the worst over all files; the other files are still checked).
     """
     with guarded(debug):
+        if junit is not None:  # before any design is checked: an unwritable path fails at once
+            from inpipe_design.config.files import check_output_file
+
+            check_output_file(junit, "--junit")
         paths: list[Path | None] = list(configs) if configs else [None]
         cache = None if no_cache else StepCache()
         suites, entries, codes = [], [], []

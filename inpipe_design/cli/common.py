@@ -97,7 +97,13 @@ def guarded(debug: bool = False):
         raise typer.Exit(EXIT_INTERNAL) from None
 
 
-def load(config_path: Path | None, overrides: list[str] | None) -> DesignConfig:
+def load(config_path: Path | None, overrides: list[str] | None, *, out: Path | None = None) -> DesignConfig:
+    """The design file with its overrides; ``out`` (a command's ``--out DIR``) is checked first, before any
+    computing (a path that cannot be written fails in a second, not after the run)."""
+    if out is not None:
+        from inpipe_design.config.files import check_output_folder
+
+        check_output_folder(out, "--out", replaced=False)
     return load_config(config_path, overrides or [])
 
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import datetime as _dt
 import json
+import os
+import tempfile
 from pathlib import Path
 from typing import Annotated
 
@@ -80,19 +82,41 @@ def init(
     An existing file is kept unless --force is given (exit 2).
     """
     with guarded(debug):
+        from inpipe_design.config.files import check_output_file
+
         source = default_config_path()
-        if path.is_dir():
-            raise ConfigError(f"{path}: is a folder; give the design file's name, e.g. {path / 'design.yaml'}")
-        if path.exists() and not force:
-            raise ConfigError(f"{path}: exists; not overwritten (give --force to replace it, or another PATH)")
+        try:
+            if path.is_dir():
+                raise ConfigError(f"{path}: is a folder; give the design file's name, e.g. {path / 'design.yaml'}")
+            # lexists: a link to nothing counts as there (writing through it would make a file elsewhere)
+            if os.path.lexists(path) and not force:
+                raise ConfigError(f"{path}: exists; not overwritten (give --force to replace it, or another PATH)")
+        except OSError as exc:  # a name too long for the file system, say
+            raise ConfigError(f"{str(path)[:80]}: cannot use this path ({exc.strerror or exc})") from None
+        check_output_file(path, "PATH")
         text = source.read_text(encoding="utf-8")
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(_init_header(source) + text, encoding="utf-8")
+            # a new file renamed over the old one: --force replaces a link itself, never writes through it
+            handle, temp = tempfile.mkstemp(prefix=f".{path.name[:40]}.", dir=path.parent)
+            try:
+                with os.fdopen(handle, "w", encoding="utf-8") as stream:
+                    stream.write(_init_header(source) + text)
+                os.chmod(temp, 0o666 & ~_umask())
+                os.replace(temp, path)
+            except BaseException:
+                Path(temp).unlink(missing_ok=True)
+                raise
         except OSError as exc:
             raise ConfigError(f"{path}: cannot write the design file ({exc.strerror or exc})") from None
         print(design_file_line(source))
         print(f"wrote {path}: an editable copy of {BUNDLED_DESIGN}; run `inpipe design {path}`")
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def _has_provenance_branch(node) -> bool:

@@ -44,7 +44,7 @@ def cosim(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = Fals
 
         if pivot not in ("axis", "free"):
             raise ConfigError(f"--pivot = {pivot!r}: allowed 'axis' or 'free'")
-        cfg = load(config, set_)
+        cfg = load(config, set_, out=out)
         scenario = adhoc_scenario(phi0, psi0, velocity, duration)
         chosen = [scenario] if scenario else None
         if scenario_names:

@@ -70,7 +70,7 @@ def derive(config: ConfigArg = None, set_: SetOpt = None, latex: LatexOpt = Fals
            out: OutOpt = None, no_cache: NoCacheOpt = False, debug: DebugOpt = False) -> None:
     """Derive the robot's Lagrangian model and the auxiliary matrices A2, B2 of the stabilizer (eqs 1-3, 19-20)."""
     with guarded(debug):
-        cfg = load(config, set_)
+        cfg = load(config, set_, out=out)
         results = run_chain(cfg, "dynamics", no_cache=no_cache, figures=("dynamics",) if out else ())
         result = results["dynamics"]
         document = {"design": cfg.name, **result.to_json()}

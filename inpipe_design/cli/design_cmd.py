@@ -103,13 +103,20 @@ def design(config: ConfigArg = None, set_: SetOpt = None, out: DesignOutOpt = No
         # The chain, the report and their scipy / sympy / matplotlib load here, not at start-up (cli/main.py).
         from inpipe_design.pipeline.cache import StepCache
         from inpipe_design.pipeline.run import run_design
-        from inpipe_design.report.folder import REPORT_PDF, default_report_dir, design_document, write_report_folder
+        from inpipe_design.report.folder import (
+            REPORT_PDF,
+            check_report_target,
+            default_report_dir,
+            design_document,
+            write_report_folder,
+        )
         from inpipe_design.report.output import dumps_json
         from inpipe_design.sim import progress as sim_progress
 
         cfg = load(config, set_)
         overrides = list(set_ or [])
         folder = out if out is not None else default_report_dir(cfg, overrides)
+        check_report_target(folder)  # an unwritable or foreign folder fails now, not after the whole design
         if not as_json and not quiet:
             print(design_file_line(cfg))
         if out is None and overrides and not quiet and not as_json:

@@ -23,7 +23,7 @@ def drag(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = False
          no_cache: NoCacheOpt = False, debug: DebugOpt = False) -> None:
     """Drag on the robot against the flow (or flow.drag_force from CFD) and the traction each wheel must give."""
     with guarded(debug):
-        cfg = load(config, set_)
+        cfg = load(config, set_, out=out)
         done = run_chain(cfg, "spring", no_cache=no_cache, figures=("drag",) if out else ())
         result, spring = done["drag"], done["spring"].summary
         # The traction couples with the spring's real press (docs/spring.md): show the spring step's answer too.

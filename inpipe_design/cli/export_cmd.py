@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -30,6 +31,22 @@ ExportOutOpt = Annotated[
 ]
 
 
+def _check_export_target(out: Path, config: Path | None) -> None:
+    """The export file: writable, and never the design file it is made from (it would be replaced)."""
+    from inpipe_design.config import default_config_path
+    from inpipe_design.config.files import check_output_file
+
+    check_output_file(out, "--out")
+    source = config if config is not None else default_config_path()
+    try:
+        same = out.exists() and source.exists() and os.path.samefile(out, source)
+    except OSError:
+        same = False
+    if same:
+        raise ConfigError(f"--out {out}: is the design file this export is made from; it would be replaced "
+                          "(give another file, e.g. --out inpipe_controller.h)")
+
+
 def export(config: ConfigArg = None, set_: SetOpt = None, fmt: FormatOpt = None, out: ExportOutOpt = None,
            as_json: JsonOpt = False, debug: DebugOpt = False) -> None:
     """Export the controller: LQR K, A2/B2/C2 and their ZOH discretization, PID gains, sample time, encoder,
@@ -42,6 +59,8 @@ def export(config: ConfigArg = None, set_: SetOpt = None, fmt: FormatOpt = None,
             raise ConfigError("--out FILE: give the file to write (e.g. --out inpipe_controller.h), or --json to "
                               "print the export document")
         chosen = format_of(out, fmt) if out is not None or fmt is not None else "json"
+        if out is not None:
+            _check_export_target(out, config)
         cfg = load(config, set_)
         run = run_design(cfg, overrides=list(set_ or []), cache=StepCache(), draw_figures=False,
                          steps=list(EXPORT_STEPS))

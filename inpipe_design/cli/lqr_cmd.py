@@ -37,7 +37,7 @@ def lqr(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = False,
         no_cache: NoCacheOpt = False, debug: DebugOpt = False) -> None:
     """LQR gain K = R^-1 B2^T P from the Riccati equation, closed-loop eigenvalues and per-input loop margins."""
     with guarded(debug):
-        cfg = load(config, set_)
+        cfg = load(config, set_, out=out)
         result = run_chain(cfg, "lqr", no_cache=no_cache, figures=("lqr",) if out else ())["lqr"]
         document = {"design": cfg.name, **result.to_json()}
 

@@ -23,7 +23,7 @@ def motor(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = Fals
           no_cache: NoCacheOpt = False, debug: DebugOpt = False) -> None:
     """Torque, current, speed, voltage and power of each gear-motor at the extreme condition, with margins."""
     with guarded(debug):
-        cfg = load(config, set_)
+        cfg = load(config, set_, out=out)
         results = run_chain(cfg, "motor", no_cache=no_cache, figures=("motor",) if out else ())
         result = results["motor"]
         document = {"design": cfg.name, "drag_force_N": results["drag"].summary["drag_force_N"], **result.to_json()}

@@ -25,7 +25,7 @@ def pid(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = False,
         no_cache: NoCacheOpt = False, debug: DebugOpt = False) -> None:
     """Design the wheel-speed PID by pole placement, discretize it, report step metrics and loop margins."""
     with guarded(debug):
-        cfg = load(config, set_)
+        cfg = load(config, set_, out=out)
         result = run_chain(cfg, "pid", no_cache=no_cache, figures=("pid",) if out else ())["pid"]
         document = {"design": cfg.name, **result.to_json()}
 

@@ -15,7 +15,7 @@ def region(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = Fal
     (exit 1 when it is not).
     """
     with guarded(debug):
-        cfg = load(config, set_)
+        cfg = load(config, set_, out=out)
         # The pipeline (numpy, scipy, the generated model) loads here, not when the CLI starts.
         from inpipe_design.pipeline.design import run_until, step_spec
 

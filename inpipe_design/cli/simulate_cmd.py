@@ -70,7 +70,7 @@ def simulate(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = F
     Each scenario's criteria become pass/fail margins (exit 1 when one fails).
     """
     with guarded(debug):
-        cfg = load(config, set_)
+        cfg = load(config, set_, out=out)
         scenario = adhoc_scenario(phi0, psi0, velocity, duration)
         if scenario is None and not open_loop and not trace:  # the design's own simulate step: shared cache
             result = run_chain(cfg, "simulate", no_cache=no_cache, figures=("simulate",) if out else ())["simulate"]

@@ -23,7 +23,7 @@ def spring(config: ConfigArg = None, set_: SetOpt = None, as_json: JsonOpt = Fal
            no_cache: NoCacheOpt = False, debug: DebugOpt = False) -> None:
     """Spring stiffness so the wheels roll without slip over the whole pipe-radius range (eqs 6-17)."""
     with guarded(debug):
-        cfg = load(config, set_)
+        cfg = load(config, set_, out=out)
         results = run_chain(cfg, "spring", no_cache=no_cache, figures=("spring",) if out else ())
         result = results["spring"]
         document = {"design": cfg.name, **result.to_json()}

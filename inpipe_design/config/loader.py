@@ -18,6 +18,7 @@ import difflib
 import hashlib
 import json
 import math
+import os
 import re
 from importlib import resources
 from pathlib import Path
@@ -27,6 +28,7 @@ import yaml
 from pydantic import BaseModel, ValidationError
 
 from inpipe_design.config.fields import shown_value
+from inpipe_design.config.files import special_kind
 from inpipe_design.config.schema import DesignConfig
 from inpipe_design.errors import ConfigError
 
@@ -238,7 +240,12 @@ def _compose_lines(node: yaml.Node, prefix: tuple, lines: dict[tuple, int], orig
 def _read_text(path: Path) -> str:
     """The file's text, at most :data:`MAX_FILE_BYTES`; ConfigError for what cannot be read."""
     try:
-        with path.open("rb") as handle:
+        # O_NONBLOCK: a FIFO opens at once (no writer needed) and is refused by its type below, never read
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as handle:
+            kind = special_kind(os.fstat(fd).st_mode)
+            if kind is not None:
+                raise ConfigError(f"{path}: is {kind}, not a design file; give a regular file")
             data = handle.read(MAX_FILE_BYTES + 1)
     except FileNotFoundError:
         raise ConfigError(f"{path}: no such design file") from None

@@ -29,7 +29,8 @@ from inpipe_design.optimize.spec import OptimizePlan
 if TYPE_CHECKING:
     from inpipe_design.pipeline.run import DesignRun
 
-__all__ = ["OptimizeOutcome", "run_optimize", "REPORT_SUBDIR", "COMPARISON_NAME"]
+__all__ = ["OptimizeOutcome", "run_optimize", "check_results_folder", "REPORT_SUBDIR", "COMPARISON_NAME",
+           "OPTIMIZE_MARKER"]
 
 REPORT_SUBDIR = "report"
 COMPARISON_NAME = "comparison"
@@ -65,10 +66,39 @@ def _dask_client(executor: str, workers: int | None, scheduler: str | None) -> t
     return connect(workers, scheduler)
 
 
+#: Written into every results folder: a later run replaces only a folder that holds it (or a new or empty one).
+OPTIMIZE_MARKER = ".inpipe-optimize"
+
+
+def check_results_folder(out: Path) -> None:
+    """Before any search: ``out`` is new, empty or an earlier results folder (it is replaced as a whole), and it can
+    be written. ConfigError (exit 2) otherwise, so a run never ends on a folder it may not touch."""
+    from inpipe_design.config.files import check_output_folder
+
+    out = Path(out)
+    check_output_folder(out, "--out", replaced=True)
+    if not out.is_dir():
+        return
+    here = Path.cwd().resolve()
+    if out.resolve() == here or out.resolve() in here.parents:
+        raise ConfigError(f"--out {out}: is the folder you are in (or one above it); it would be replaced as a "
+                          "whole: give a new folder, e.g. --out reports/optimize/mine")
+    if any(out.iterdir()) and not (out / OPTIMIZE_MARKER).is_file():
+        raise ConfigError(f"--out {out}: the folder exists and is not an inpipe optimize folder (no "
+                          f"{OPTIMIZE_MARKER} marker); it would be replaced as a whole, so give a new or empty folder")
+
+
 def run_optimize(plan: OptimizePlan, out: Path, *, executor: str = "serial", workers: int | None = None,
                  scheduler: str | None = None, today: str | None = None) -> OptimizeOutcome:
-    """Optimize, then (when a passing point was found) write optimized.yaml, verify it and write its report."""
+    """Optimize, then (when a passing point was found) write optimized.yaml, verify it and write its report.
+
+    The folder is built next to ``out`` and swapped in whole when complete (``report.output.swapped_folder``): a
+    run killed during the verify run leaves the previous run's folder, never a new optimum beside old results.
+    """
+    from inpipe_design.report.output import swapped_folder
+
     out = Path(out)
+    check_results_folder(out)
     client, cluster = _dask_client(executor, workers, scheduler)
     context = make_context(plan, executor=executor, workers=workers, scheduler=scheduler, client=client)
     try:
@@ -81,65 +111,74 @@ def run_optimize(plan: OptimizePlan, out: Path, *, executor: str = "serial", wor
             cluster.close()
     date = today or dt.date.today().isoformat()
     try:
-        out.mkdir(parents=True, exist_ok=True)
+        with swapped_folder(out) as building:
+            outcome = _write_results(plan, result, building, out, date, executor=executor, workers=workers,
+                                     scheduler=scheduler)
+            (building / OPTIMIZE_MARKER).write_text("inpipe-design optimize results: a later run replaces only "
+                                                    "folders that hold this file\n", encoding="utf-8")
     except OSError as exc:
-        raise ConfigError(f"--out {out}: cannot create the folder ({exc.strerror or exc})") from None
-    files: list[Path] = []
-    _drop_stale(out)
+        raise ConfigError(f"--out {out}: cannot write the results folder ({exc.strerror or exc})") from None
+    return outcome
 
+
+def _write_results(plan: OptimizePlan, result: OptimizeResult, building: Path, out: Path, date: str,
+                   **executor: Any) -> OptimizeOutcome:
+    """Every file of the run into ``building``; the paths returned name them as they will be, under ``out``."""
+    files: list[Path] = []
     explanation: list[str] = []
     verify_passed: bool | None = None
     verify_failed: list[str] = []
     verify_steps: list[str] = []
     repair: RepairOutcome | None = None
     if result.feasible:
-        path = out / OPTIMIZED_YAML
+        path = building / OPTIMIZED_YAML
         path.write_text(design_yaml(plan, result.best, result.baseline, date=date), encoding="utf-8")
-        files.append(path)
+        files.append(out / OPTIMIZED_YAML)
         if plan.verify is not None:
-            run = _verify(path, plan.verify)
+            origin = out / OPTIMIZED_YAML
+            run = _verify(path, plan.verify, origin)
             if not run.passed and plan.repair == "line_search" and plan.variables:
-                result, repair, run = _repair(plan, result, run, path, date, executor=executor, workers=workers,
-                                              scheduler=scheduler)
+                result, repair, run = _repair(plan, result, run, path, date, origin, **executor)
             from inpipe_design.report.folder import write_report_folder
 
             # the report of the design file as written (one report, however many verify runs the repair needed)
-            files += [out / REPORT_SUBDIR / name for name in write_report_folder(run, out / REPORT_SUBDIR)]
+            files += [out / REPORT_SUBDIR / name for name in write_report_folder(run, building / REPORT_SUBDIR)]
             verify_passed, verify_failed = run.passed, [m.name for m in run.failed_margins]
             # 'design' names the whole chain: say which steps that was (the region map too, by default); a list
             # of steps is reported as the spec gives it
             verify_steps = list(run.results) if _is_whole_design(plan.verify) else list(plan.verify)
     else:
-        path = out / CLOSEST_YAML
+        path = building / CLOSEST_YAML
         path.write_text(design_yaml(plan, result.best, result.baseline, date=date, optimum=False), encoding="utf-8")
-        files.append(path)
+        files.append(out / CLOSEST_YAML)
         explanation = infeasibility_report(plan, result)
 
     frame = history_frame(plan, result)
-    frame.to_parquet(out / f"{HISTORY_NAME}.parquet", index=False)
-    frame.to_csv(out / f"{HISTORY_NAME}.csv", index=False)
+    frame.to_parquet(building / f"{HISTORY_NAME}.parquet", index=False)
+    frame.to_csv(building / f"{HISTORY_NAME}.csv", index=False)
     files += [out / f"{HISTORY_NAME}.parquet", out / f"{HISTORY_NAME}.csv"]
-    write_convergence(plan, result, frame, out / "convergence.png")
+    write_convergence(plan, result, frame, building / "convergence.png")
     files.append(out / "convergence.png")
 
     rows = comparison_rows(plan, result)
     found = "optimum" if result.feasible else "closest"
     text = comparison_text(rows, found)
-    (out / f"{COMPARISON_NAME}.txt").write_text(text + "\n", encoding="utf-8")
+    (building / f"{COMPARISON_NAME}.txt").write_text(text + "\n", encoding="utf-8")
     from inpipe_design.report.output import dumps_json
 
-    (out / f"{COMPARISON_NAME}.json").write_text(dumps_json(rows) + "\n", encoding="utf-8")
+    (building / f"{COMPARISON_NAME}.json").write_text(dumps_json(rows) + "\n", encoding="utf-8")
     subtitle = (f"spec {plan.origin}, base {plan.base_origin}, {plan.sense} {plan.objective}, method {result.method}, "
                 f"{len(result.history)} evaluations in {result.batches} batches, {date}")
-    write_comparison_pdf(rows, out / f"{COMPARISON_NAME}.pdf", title=f"inpipe optimize {plan.name}: baseline vs "
+    write_comparison_pdf(rows, building / f"{COMPARISON_NAME}.pdf", title=f"inpipe optimize {plan.name}: baseline vs "
                          + ("optimum" if result.feasible else "closest candidate"), subtitle=subtitle, found=found)
     files += [out / f"{COMPARISON_NAME}.{ext}" for ext in ("txt", "json", "pdf")]
+    files.append(out / OPTIMIZE_MARKER)
     return OptimizeOutcome(plan=plan, result=result, verify_passed=verify_passed, verify_failed=verify_failed,
                            files=files, explanation=explanation, comparison=rows, repair=repair,
                            verify_steps=verify_steps)
 
 
-def _repair(plan: OptimizePlan, result: OptimizeResult, run: DesignRun, path: Path, date: str,
+def _repair(plan: OptimizePlan, result: OptimizeResult, run: DesignRun, path: Path, date: str, origin: Path,
             **executor: Any) -> tuple[OptimizeResult, RepairOutcome, DesignRun]:
     """Walk back toward the start point until the verify run passes (optimize/repair.py), at most
     :data:`~inpipe_design.optimize.repair.MAX_ROUNDS` walks; the walks' failed margins accumulate. Returns the
@@ -161,7 +200,7 @@ def _repair(plan: OptimizePlan, result: OptimizeResult, run: DesignRun, path: Pa
                 break
             outcome.best = row
             path.write_text(design_yaml(plan, row, result.baseline, date=date, repaired=True), encoding="utf-8")
-            run = _verify(path, plan.verify)
+            run = _verify(path, plan.verify, origin)
             if run.passed:
                 break
             steps_of.update(run.margin_step())
@@ -178,36 +217,21 @@ def _repair(plan: OptimizePlan, result: OptimizeResult, run: DesignRun, path: Pa
     return with_repaired(result, problem, outcome.best), outcome, run
 
 
-def _drop_stale(out: Path) -> None:
-    """An earlier run's optimum (or closest point) and its report must not outlive this run in the folder."""
-    for name in (OPTIMIZED_YAML, CLOSEST_YAML):
-        (out / name).unlink(missing_ok=True)
-    _drop_report(out / REPORT_SUBDIR)
-
-
-def _drop_report(report: Path) -> None:
-    """A report folder this toolkit wrote (it holds the marker) goes; anything else is left alone."""
-    import shutil
-
-    from inpipe_design.report.folder import REPORT_MARKER
-
-    if (report / REPORT_MARKER).is_file():
-        shutil.rmtree(report)
-
-
 def _is_whole_design(steps: tuple[str, ...]) -> bool:
     from inpipe_design.pipeline.design import STEP_ORDER
 
     return set(steps) == set(STEP_ORDER)
 
 
-def _verify(path: Path, steps: tuple[str, ...]) -> DesignRun:
-    """Run the optimum's design file through the verify steps (the full design for 'design')."""
-    from inpipe_design.config.loader import load_config
+def _verify(path: Path, steps: tuple[str, ...], origin: Path) -> DesignRun:
+    """Run the optimum's design file through the verify steps (the full design for 'design'); ``origin`` is where
+    the file will be once the folder is swapped in (the report names it)."""
+    from inpipe_design.config.loader import config_from_raw, load_raw
     from inpipe_design.pipeline.cache import StepCache
     from inpipe_design.pipeline.run import run_design
 
-    config = load_config(path)
+    raw, lines = load_raw(path)
+    config = config_from_raw(raw, origin=str(origin), lines=lines)
     logging.getLogger(__name__).info("verify run of %s", path)
     return run_design(config, cache=StepCache(), steps=None if _is_whole_design(steps) else steps)
 

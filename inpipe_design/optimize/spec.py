@@ -15,6 +15,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from inpipe_design.config.fields import SafeName
+from inpipe_design.config.files import check_input_file
 from inpipe_design.config.loader import config_from_raw, config_to_si_dict, load_raw, parse_override
 from inpipe_design.errors import ConfigError
 from inpipe_design.pipeline.design import STEP_ORDER, steps_with_needs
@@ -310,6 +311,7 @@ def _plain_number(value: Any, where: str, label: str, output: str) -> float | No
 def load_optimize_spec(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> OptimizePlan:
     """Read and check an optimization spec; ``overrides`` (``--set key=value``) join its ``set`` section."""
     path = Path(path)
+    check_input_file(path, "optimization spec")
     if not path.is_file():
         raise ConfigError(f"{path}: no such optimization spec")
     raw, lines = load_raw(path)

@@ -26,6 +26,7 @@ __all__ = [
     "design_document",
     "write_report_folder",
     "default_report_dir",
+    "check_report_target",
     "overrides_hash",
     "REPORT_PDF",
     "REPORT_MARKER",
@@ -104,6 +105,15 @@ def _output_names(run: DesignRun) -> tuple[dict[tuple[str, str], str], dict[tupl
                 used.add(chosen)
                 target[(step, name)] = chosen
     return tables, figures
+
+
+def check_report_target(out: Path) -> None:
+    """Everything the report writer checks of ``out``, before any computing: a new, empty or earlier report
+    folder, in a folder that can be written."""
+    from inpipe_design.config.files import check_output_folder
+
+    check_output_folder(Path(out), "--out", replaced=True)
+    _check_replaceable(Path(out))
 
 
 def _check_replaceable(out: Path) -> None:

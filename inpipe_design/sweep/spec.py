@@ -15,6 +15,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from inpipe_design.config.fields import SafeName, shown_value
+from inpipe_design.config.files import check_input_file
 from inpipe_design.config.loader import (
     config_from_raw,
     config_to_si_dict,
@@ -408,6 +409,7 @@ def load_sweep_spec(path: str | Path, overrides: list[str] | tuple[str, ...] = (
     command line's value); a key the sweep varies cannot be set.
     """
     path = Path(path)
+    check_input_file(path, "sweep spec")
     if not path.is_file():
         raise ConfigError(f"{path}: no such sweep spec")
     raw, lines = load_raw(path)
