@@ -80,7 +80,8 @@ def _optimize_spec(tmp_path: Path, verify: object = ("spring",)) -> Path:
         "base": str(PAPER), "set": {"robot.traction_per_wheel": "6 N"},
         "variables": {"spring.stiffness": {"low": "20 kN/m", "high": "80 kN/m"}},
         "objective": {"minimize": "spring.stiffness_chosen_N_per_m"}, "constraints": ["spring.rolling_margin"],
-        "steps": ["spring"], "verify": list(verify) if verify != "none" else "none", "method": "slsqp"}, sort_keys=False), encoding="utf-8")
+        "steps": ["spring"], "verify": list(verify) if verify != "none" else "none", "method": "slsqp"},
+        sort_keys=False), encoding="utf-8")
     return path
 
 

@@ -82,9 +82,10 @@ def init(
     An existing file is kept unless --force is given (exit 2).
     """
     with guarded(debug):
-        from inpipe_design.config.files import check_output_file
+        from inpipe_design.config.files import check_name_lengths, check_output_file
 
         source = default_config_path()
+        check_name_lengths(path, "")
         try:
             if path.is_dir():
                 raise ConfigError(f"{path}: is a folder; give the design file's name, e.g. {path / 'design.yaml'}")

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from inpipe_design.errors import ConfigError
 
-__all__ = ["check_input_file", "check_output_file", "check_output_folder", "special_kind"]
+__all__ = ["check_input_file", "check_name_lengths", "check_output_file", "check_output_folder", "special_kind"]
 
 
 def special_kind(mode: int) -> str | None:
@@ -39,15 +39,17 @@ def check_input_file(path: Path, what: str = "design file") -> None:
         raise ConfigError(f"{path}: is {kind}, not a {what}; give a regular file")
 
 
-def _too_long(path: Path, option: str) -> None:
+def check_name_lengths(path: Path, option: str) -> None:
+    """Each component of ``path`` at most the file system's name length (else ConfigError naming the option)."""
     try:
         limit = os.pathconf("/", "PC_NAME_MAX")
     except (OSError, ValueError):
         limit = 255
     for part in Path(path).parts:
         if len(os.fsencode(part)) > limit:
-            raise ConfigError(f"{option} {str(path)[:80]}...: a path component has {len(part)} characters; "
-                              f"at most {limit} are allowed")
+            shown = f"{option} {str(path)[:60]}..." if option else f"{str(path)[:60]}..."
+            raise ConfigError(f"{shown}: a file or folder name of {len(part)} characters; at most {limit} are "
+                              "allowed")
 
 
 def _probe(folder: Path, option: str, shown: Path) -> None:
@@ -69,7 +71,7 @@ def _probe(folder: Path, option: str, shown: Path) -> None:
 def check_output_file(path: Path, option: str = "--out") -> None:
     """An output file: not a special file, not a folder, not a link to nothing, in a folder that can be written."""
     path = Path(path)
-    _too_long(path, option)
+    check_name_lengths(path, option)
     try:
         link = path.is_symlink()
         mode = os.stat(path).st_mode if path.exists() else None
@@ -94,7 +96,7 @@ def check_output_folder(path: Path, option: str = "--out", *, replaced: bool = T
     are written inside it.
     """
     path = Path(path)
-    _too_long(path, option)
+    check_name_lengths(path, option)
     try:
         mode = os.stat(path).st_mode if path.exists() else None
     except (OSError, ValueError) as exc:

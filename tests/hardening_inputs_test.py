@@ -1,0 +1,138 @@
+"""Inputs that must fail fast with one line (exit 2): special files, outputs that cannot be written, a design file
+given as its own export target, links to nothing."""
+
+from __future__ import annotations
+
+import os
+import signal
+from contextlib import contextmanager
+from pathlib import Path
+
+import pytest
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+PAPER = REPO / "configs" / "paper.yaml"
+
+
+@contextmanager
+def no_hang(seconds: int = 5):
+    """Turn a blocked call (opening a FIFO with no writer, say) into a test failure instead of a hung run."""
+    def expired(signum, frame):
+        raise TimeoutError(f"blocked for {seconds} s")
+
+    previous = signal.signal(signal.SIGALRM, expired)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def _one_line(result, *words: str) -> None:
+    assert result.exit_code == 2, (result.exit_code, result.stdout, result.stderr)
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in result.stderr, result.stderr
+    for word in words:
+        assert word in lines[0], lines[0]
+
+
+@pytest.fixture
+def fifo(tmp_path) -> Path:
+    path = tmp_path / "pipe.yaml"
+    os.mkfifo(path)
+    return path
+
+
+def test_a_fifo_as_design_file_is_refused_not_read(cli, fifo):
+    with no_hang():
+        _one_line(cli("config", "validate", fifo), str(fifo), "FIFO")
+
+
+@pytest.mark.parametrize("command", ["sweep", "optimize"])
+def test_a_fifo_as_spec_or_as_its_base_is_refused(cli, fifo, tmp_path, command):
+    with no_hang():
+        _one_line(cli(command, fifo, "--out", tmp_path / "out"), str(fifo), "FIFO")
+    spec = tmp_path / "spec.yaml"
+    body = {"base": str(fifo), "steps": ["spring"]}
+    if command == "sweep":
+        body["grid"] = {"robot.mass": {"values": ["2 kg", "2.5 kg"]}}
+    else:
+        body.update(variables={"spring.stiffness": {"low": "20 kN/m", "high": "80 kN/m"}},
+                    objective={"minimize": "spring.stiffness_chosen_N_per_m"}, verify="none")
+    spec.write_text(yaml.safe_dump(body), encoding="utf-8")
+    with no_hang():
+        _one_line(cli(command, spec, "--out", tmp_path / "out"), "FIFO")
+
+
+def test_config_init_force_onto_a_fifo_is_refused(cli, fifo):
+    with no_hang():
+        _one_line(cli("config", "init", fifo, "--force"), str(fifo), "FIFO")
+
+
+def test_export_out_a_fifo_is_refused_before_computing(cli, fifo, monkeypatch):
+    monkeypatch.setattr("inpipe_design.cli.export_cmd.run_design", _not_computed)
+    with no_hang():
+        _one_line(cli("export", "--out", fifo, "--format", "json"), f"--out {fifo}", "FIFO")
+
+
+def _not_computed(*args, **kwargs):
+    raise AssertionError("computed before the output path was checked")
+
+
+def test_export_onto_its_own_design_file_is_refused(cli, tmp_path, monkeypatch):
+    design = tmp_path / "d.yaml"
+    design.write_text(PAPER.read_text(encoding="utf-8"), encoding="utf-8")
+    monkeypatch.setattr("inpipe_design.cli.export_cmd.run_design", _not_computed)
+    _one_line(cli("export", design, "--out", design, "--format", "json"), f"--out {design}", "design file")
+    link = tmp_path / "same.json"
+    link.symlink_to(design)
+    _one_line(cli("export", design, "--out", link, "--format", "json"), "design file")
+    assert design.read_text(encoding="utf-8") == PAPER.read_text(encoding="utf-8")
+
+
+def test_config_init_does_not_write_through_a_link_to_nothing(cli, tmp_path):
+    elsewhere = tmp_path / "elsewhere" / "target.yaml"
+    elsewhere.parent.mkdir()
+    link = tmp_path / "d.yaml"
+    link.symlink_to(elsewhere)
+    _one_line(cli("config", "init", link), str(link))
+    _one_line(cli("config", "init", link, "--force"), "link to nothing")
+    assert not elsewhere.exists()
+
+
+def test_config_init_force_replaces_a_link_instead_of_writing_through_it(cli, tmp_path):
+    theirs = tmp_path / "theirs.yaml"
+    theirs.write_text("someone else's file\n")
+    link = tmp_path / "d.yaml"
+    link.symlink_to(theirs)
+    assert cli("config", "init", link, "--force").exit_code == 0
+    assert theirs.read_text() == "someone else's file\n"
+    assert not link.is_symlink() and "paper" in link.read_text()
+
+
+@pytest.mark.parametrize("args", [("design", "--out", "/proc/inpipe-x", "-q"),
+                                  ("design", "--out", "/proc/inpipe-x/report", "-q"),
+                                  ("check", "--junit", "/proc/inpipe-x/j.xml", "-q")])
+def test_output_paths_that_cannot_be_written_fail_before_computing(cli, monkeypatch, args):
+    monkeypatch.setattr("inpipe_design.pipeline.run.run_design", _not_computed)
+    monkeypatch.setattr("inpipe_design.cli.check_cmd.run_design", _not_computed, raising=False)
+    _one_line(cli(*args), f"{args[1]} {args[2]}", "cannot write there")
+
+
+def test_step_command_out_that_cannot_be_written_fails_before_computing(cli, monkeypatch):
+    monkeypatch.setattr("inpipe_design.pipeline.run.run_design", _not_computed)
+    monkeypatch.setattr("inpipe_design.pipeline.design.run_until", _not_computed)
+    _one_line(cli("spring", "--out", "/proc/inpipe-x"), "--out /proc/inpipe-x", "cannot write there")
+
+
+def test_config_init_of_a_name_too_long_for_the_file_system(cli, tmp_path):
+    _one_line(cli("config", "init", tmp_path / ("d" * 300 + ".yaml")), "305 characters")
+
+
+@pytest.mark.parametrize(("value", "words"), [("/tmp/" + "a/" * 2500, "5005 characters"),
+                                              ("/tmp/" + "a" * 300, "300 characters")])
+def test_a_cache_folder_the_file_system_cannot_hold_is_bad_input(cli, monkeypatch, value, words):
+    monkeypatch.setenv("INPIPE_CACHE_DIR", value)
+    _one_line(cli("drag"), "INPIPE_CACHE_DIR", words)
