@@ -136,3 +136,12 @@ def test_config_init_of_a_name_too_long_for_the_file_system(cli, tmp_path):
 def test_a_cache_folder_the_file_system_cannot_hold_is_bad_input(cli, monkeypatch, value, words):
     monkeypatch.setenv("INPIPE_CACHE_DIR", value)
     _one_line(cli("drag"), "INPIPE_CACHE_DIR", words)
+
+
+def test_two_scenarios_of_one_name_are_refused():
+    from inpipe_design.config import load_config
+    from inpipe_design.errors import ConfigError
+
+    first = load_config().scenarios[0].name
+    with pytest.raises(ConfigError, match=rf"scenarios: item 1 has the name '{first}' of item 0"):
+        load_config(None, [f"scenarios.1.name={first}"])

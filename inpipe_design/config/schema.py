@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from typing import Literal
 
-from pydantic import Field, PrivateAttr, model_validator
+from pydantic import Field, PrivateAttr, field_validator, model_validator
 
 from inpipe_design.config.fields import Qty, SafeName, Section
 from inpipe_design.config.schema_control import Control, Criteria, Scenario, Sensors, Simulation
@@ -124,6 +124,18 @@ class DesignConfig(Section):
 
     _sources: dict[str, str] = PrivateAttr(default_factory=dict)
     _origin: str = PrivateAttr(default="<defaults>")
+
+    @field_validator("scenarios")
+    @classmethod
+    def _unique_scenario_names(cls, scenarios: list[Scenario]) -> list[Scenario]:
+        # a scenario's name keys its margins (sim.<name>.<criterion>) and its trace file: two alike would merge
+        first: dict[str, int] = {}
+        for index, scenario in enumerate(scenarios):
+            if scenario.name in first:
+                raise ValueError(f"item {index} has the name '{scenario.name}' of item {first[scenario.name]}; "
+                                 "each scenario needs its own name (it names its margins and its trace file)")
+            first[scenario.name] = index
+        return scenarios
 
     @property
     def sources(self) -> dict[str, str]:
