@@ -12,7 +12,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import pickle
 import shutil
 from pathlib import Path
 
@@ -24,6 +23,7 @@ from pydantic import BaseModel
 from inpipe_design.config import config_hash, load_config
 from inpipe_design.config.resolved import resolved_rows
 from inpipe_design.errors import InfeasibleDesignError
+from inpipe_design.pipeline import codec
 from inpipe_design.pipeline import design as registry
 from inpipe_design.pipeline.cache import StepCache
 from inpipe_design.pipeline.result import StepResult
@@ -413,18 +413,18 @@ def test_corrupt_cache_entries_are_rebuilt(tmp_path, paper_path, monkeypatch):
     calls = _synthetic_chain(monkeypatch)
     cache = StepCache(tmp_path / "steps")
     run_design(load_config(paper_path), cache=cache)
-    entries = sorted((tmp_path / "steps").glob("*.pkl"))
+    entries = sorted((tmp_path / "steps").glob("*.npz"))
     assert len(entries) == 2
-    entries[0].write_bytes(b"not a pickle")
+    entries[0].write_bytes(b"not an entry")
     entries[1].write_bytes(entries[1].read_bytes()[:20])  # truncated
     again = run_design(load_config(paper_path), cache=cache)
     assert calls == {"pipe_area": 2, "spring_rate": 2}
     assert not any(record.cache_hit for record in again.records.values())
     assert again.results["spring_rate"].summary["area_m2"] == pytest.approx(math.pi * (7 * 0.0254) ** 2)
-    for entry in (tmp_path / "steps").glob("*.pkl"):
-        header, _, body = entry.read_bytes().partition(b"\n")  # checksum line, then the pickle
+    for entry in (tmp_path / "steps").glob("*.npz"):
+        header, _, body = entry.read_bytes().partition(b"\n")  # checksum line, then the archive
         assert header.startswith(b"inpipe-step-cache")
-        pickle.loads(body)  # rebuilt, readable again
+        codec.loads(body)  # rebuilt, readable again
     third = run_design(load_config(paper_path), cache=cache)
     assert all(record.cache_hit for record in third.records.values())
 
@@ -438,9 +438,9 @@ def test_no_cache_recomputes_everything(cli, tmp_cache, tmp_path, paper_path, mo
     assert not (tmp_cache / "steps").exists()
 
 
-def test_step_with_unpicklable_payload_is_rerun_when_a_downstream_step_needs_it(tmp_path, paper_path,
+def test_step_with_unencodable_payload_is_rerun_when_a_downstream_step_needs_it(tmp_path, paper_path,
                                                                                monkeypatch):
-    """Synthetic two-step chain: the upstream payload holds a lock (never picklable)."""
+    """Synthetic two-step chain: the upstream payload holds a lock (not data: the cache does not store it)."""
     import threading
 
     calls = {"upstream": 0, "downstream": 0}

@@ -23,9 +23,9 @@ def test_a_flipped_byte_in_a_step_cache_entry_is_a_rebuild_not_a_use(tmp_path):
     cache = StepCache(tmp_path / "steps")
     first = run_design(config, cache=cache, steps=["spring"], draw_figures=False)
     expected = first.results["spring"].summary["stiffness_required_N_per_m"]
-    (entry,) = sorted((tmp_path / "steps").glob("spring-*.pkl"))
+    (entry,) = sorted((tmp_path / "steps").glob("spring-*.npz"))
     data = bytearray(entry.read_bytes())
-    # Flip one byte inside the pickled body (after the checksum line): a float's mantissa, say.
+    # Flip one byte inside the body (after the checksum line): a float's mantissa, say.
     position = data.index(b"\n") + len(data) // 2
     data[position] ^= 0x01
     entry.write_bytes(bytes(data))

@@ -6,10 +6,10 @@ any change here.
 
 Caching (see :mod:`inpipe_design.pipeline.cache`): a step whose cache key (its config values plus its
 upstream keys) has an entry is not run; its result is rebuilt from the entry, its figures are the
-stored PNGs and pickled Figures (the PDF draws the Figures again as vector graphics).
+stored PNGs and the signed Figure pickles (the PDF draws the Figures again as vector graphics).
 When a step has to run and an upstream step came from the cache without its payload
-(the payload did not pickle), that upstream step is re-run first so the downstream step sees a full
-result.
+(the payload holds what the cache's data-only format cannot), that upstream step is re-run first so the
+downstream step sees a full result.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from typing import Any, Protocol
 from inpipe_design.config.loader import config_hash
 from inpipe_design.config.schema import DesignConfig
 from inpipe_design.pipeline import design as registry
-from inpipe_design.pipeline.cache import CachedStep, StepCache, pickle_payload
+from inpipe_design.pipeline.cache import CachedStep, StepCache, encode_payload
 from inpipe_design.pipeline.result import StepResult
 from inpipe_design.plots.output import figure_to_bytes
 from inpipe_design.verify.margins import Margin
@@ -198,7 +198,7 @@ def run_design(config: DesignConfig, *, overrides: list[str] | None = None, cach
             result = compute(spec)
             figures[spec.name], vectors[spec.name] = _draw_figures(result) if draw else ({}, {})
             if cache is not None:
-                blob = pickle_payload(result.payload)
+                blob = encode_payload(result.payload)
                 record.payload_cached = blob is not None
                 cache.put(CachedStep(spec.name, result.summary, result.margins, result.steps, result.tables,
                                      figures[spec.name] if draw else None, blob,
