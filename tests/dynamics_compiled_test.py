@@ -143,7 +143,8 @@ def test_the_library_is_reused_from_the_cache(monkeypatch, tmp_path):
     second = DynamicModel(module, root=tmp_path).compiled_kernels()
     assert second is not None and second is not first and second.path == first.path
     assert first.path.stat().st_mtime_ns == stamp
-    assert [p.name for p in tmp_path.iterdir()] == [first.path.name]  # no temporary left behind
+    # no temporary left behind; the library and the sha256 its compile recorded
+    assert sorted(p.name for p in tmp_path.iterdir()) == [first.path.name, first.path.name + ".sha256"]
 
 
 def test_closed_loop_traces_equal_with_both_paths(setup, monkeypatch):

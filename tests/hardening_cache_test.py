@@ -117,3 +117,74 @@ def test_the_data_only_encoding_refuses_code_and_foreign_classes():
     forged = {"$dc": "inpipe_design.cli.main:COMMANDS", "f": {}}  # only the library layers' dataclasses
     with pytest.raises(ValueError, match="not a module"):
         codec.decode(forged, {})
+
+
+needs_cc = pytest.mark.skipif(__import__("shutil").which("cc") is None and __import__("shutil").which("gcc") is None,
+                              reason="no C compiler")
+
+
+def _compiled(tmp_path, monkeypatch):
+    from inpipe_design.dynamics import compiled
+    from inpipe_design.dynamics.model import DynamicModel, load_model
+
+    monkeypatch.setattr(compiled, "_LOADED", {})  # as a new process
+    return DynamicModel(load_model()._m, root=tmp_path).compiled_kernels()
+
+
+@needs_cc
+def test_a_library_rebuilt_from_edited_code_is_compiled_again_not_loaded(tmp_path, monkeypatch):
+    first = _compiled(tmp_path, monkeypatch)
+    assert first is not None
+    record = first.path.with_name(first.path.name + ".sha256").read_text().strip()
+    first.path.write_bytes(first.path.read_bytes() + b"\0edited")  # another library under the same name
+    again = _compiled(tmp_path, monkeypatch)
+    assert again is not None
+    assert hashlib.sha256(again.path.read_bytes()).hexdigest() == record  # the compile's own output again
+
+
+@needs_cc
+def test_a_truncated_library_is_compiled_again_not_a_crash(tmp_path, monkeypatch):
+    import subprocess
+    import sys
+
+    library = _compiled(tmp_path, monkeypatch).path
+    library.write_bytes(library.read_bytes()[: library.stat().st_size // 3])
+    # in a child process: a truncated library mapped from disk would kill it with SIGBUS (exit 135)
+    code = ("import sys; from pathlib import Path; from inpipe_design.dynamics.model import DynamicModel, load_model;"
+            "k = DynamicModel(load_model()._m, root=Path(sys.argv[1])).compiled_kernels(); print(k.path)")
+    again = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True,
+                           env={**os.environ, "INPIPE_COMPILED": "1"}, timeout=120)
+    assert again.returncode == 0, (again.returncode, again.stderr[-400:])
+    assert Path(again.stdout.strip()) == library
+    record = library.with_name(library.name + ".sha256").read_text().strip()
+    assert hashlib.sha256(library.read_bytes()).hexdigest() == record
+
+
+@needs_cc
+def test_no_library_is_loaded_from_a_folder_others_can_write_or_a_file_of_another_user(tmp_path, monkeypatch):
+    first = _compiled(tmp_path, monkeypatch)
+    assert first is not None
+    os.chmod(tmp_path, 0o777)
+    assert _compiled(tmp_path, monkeypatch) is None  # the numpy code then
+    os.chmod(tmp_path, 0o700)
+    if os.getuid() == 0:
+        os.chown(first.path, 4242, 4242)
+        assert _compiled(tmp_path, monkeypatch) is None
+
+
+def test_generated_model_code_others_could_have_written_is_not_imported(tmp_path):
+    from inpipe_design.dynamics import cache as model_cache
+
+    marker = tmp_path / "ran"
+    source = f"# cache key k1.\nimport os\nos.mkdir({str(marker)!r})\nKEY = 'k1'\ndef f():\n    return 1\n"
+    path = model_cache.store_entry(source, "k1", tmp_path / "dynamics")
+    os.chmod(path, 0o666)
+    with pytest.raises(model_cache.CacheMiss, match="writable by others"):
+        model_cache.load_entry("k1", ("f",), tmp_path / "dynamics")
+    os.chmod(path, 0o600)
+    os.chmod(path.parent, 0o777)
+    with pytest.raises(model_cache.CacheMiss, match="writable by others"):
+        model_cache.load_entry("k1", ("f",), tmp_path / "dynamics")
+    assert not marker.exists()
+    os.chmod(path.parent, 0o700)
+    assert model_cache.load_entry("k1", ("f",), tmp_path / "dynamics").f() == 1  # the user's own entry loads

@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-__all__ = ["cache_root"]
+__all__ = ["cache_root", "untrusted_reason"]
 
 
 def cache_root() -> Path:
@@ -37,3 +37,28 @@ def _check_length(configured: str) -> None:
         if len(os.fsencode(part)) > longest_name:
             raise ConfigError(f"INPIPE_CACHE_DIR = {shown!r}: a folder name of {len(part)} characters; at most "
                               f"{longest_name} are allowed")
+
+
+def untrusted_reason(path: Path) -> str | None:
+    """Why code (a compiled library, a generated module) must not be loaded from ``path``; None when it may.
+
+    It may when ``path`` (a file or a folder) belongs to this user and no one else can write it (callers check a
+    library and its folder): a library another user could replace is never loaded.
+    """
+    if not hasattr(os, "getuid"):  # no POSIX owners (Windows): the user's own profile folder is the boundary
+        return None
+    import stat
+
+    uid = os.getuid()
+    for item in (Path(path),):
+        try:
+            info = os.lstat(item)
+        except OSError as exc:
+            return f"{item}: {exc.strerror or exc}"
+        if stat.S_ISLNK(info.st_mode):
+            return f"{item} is a link"
+        if info.st_uid != uid:
+            return f"{item} belongs to another user"
+        if info.st_mode & 0o022:
+            return f"{item} is writable by others"
+    return None

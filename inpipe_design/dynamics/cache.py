@@ -2,7 +2,8 @@
 
 Location: ``$INPIPE_CACHE_DIR/dynamics`` or the user's cache directory (same root as the step cache).
 An entry is a Python file whose first line names its key and whose last line is the sha256 of the rest;
-an entry with another key, a wrong checksum, a syntax error or missing functions is rebuilt, never used.
+an entry with another key, a wrong checksum, a syntax error or missing functions is rebuilt, never used, and an
+entry in a folder (or a file) that is not the user's own or that others can write is never imported.
 Writing goes through a temporary file and ``os.replace`` so a concurrent reader never sees half a file.
 """
 
@@ -18,7 +19,7 @@ import tempfile
 from pathlib import Path
 from types import ModuleType
 
-from inpipe_design.config.paths import cache_root
+from inpipe_design.config.paths import cache_root, untrusted_reason
 
 __all__ = ["MODEL_SOURCES", "model_key", "entry_path", "load_entry", "store_entry", "CacheMiss"]
 
@@ -93,7 +94,8 @@ def store_entry(source: str, key: str, root: Path | None = None) -> Path | None:
     text = source if source.endswith("\n") else source + "\n"
     text += f"{_CHECK_PREFIX}{_checksum(text)}\n"
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
+        if not path.parent.exists():
+            path.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".py", dir=path.parent)
     except OSError:
         return None
@@ -140,6 +142,9 @@ def load_entry(key: str, required: tuple[str, ...], root: Path | None = None) ->
         raise CacheMiss("checksum mismatch")
     if f"cache key {key}." not in body.split("\n", 1)[0]:
         raise CacheMiss("entry has another key")
+    untrusted = untrusted_reason(path) or untrusted_reason(path.parent)
+    if untrusted is not None:  # code another user could have written is never run (the checksum anyone can redo)
+        raise CacheMiss(f"entry not trusted: {untrusted}")
     spec = importlib.util.spec_from_file_location(f"inpipe_dynamics_generated_{key}", path)
     module = importlib.util.module_from_spec(spec)
     try:

@@ -8,6 +8,12 @@ temporary name, then ``os.replace``: a concurrent process never loads half a fil
 reused from there by later processes. Without a compiler, with a failing compile or a read-only cache folder,
 :func:`load` returns None and the model keeps the numpy code (one debug log line).
 ``INPIPE_COMPILED=0`` forces the numpy code.
+
+No code is loaded from a folder another user could write (``config.paths.untrusted_reason``: the folder and the
+library must be this user's and not writable by others). The compile records the library's sha256 beside it
+(``<library>.sha256``); before loading, the library's bytes are read once, checked against that record and loaded
+from an in-memory copy of exactly those bytes (``memfd_create`` on Linux), so an edited, replaced or truncated
+library is compiled again instead (a truncated library mapped from disk would die with SIGBUS).
 """
 
 from __future__ import annotations
@@ -24,6 +30,8 @@ import threading
 from pathlib import Path
 
 import numpy as np
+
+from inpipe_design.config.paths import untrusted_reason
 
 __all__ = ["ENV_VARIABLE", "CompiledKernels", "enabled", "find_compiler", "library_path", "load"]
 
@@ -102,12 +110,51 @@ def _compile(source: str, path: Path) -> str | None:
                               timeout=600, check=False)
         if done.returncode != 0 or not os.path.isfile(so_file):
             return f"{os.path.basename(compiler)} failed ({done.returncode}): {done.stderr.strip()[:200]}"
+        with open(so_file, "rb") as handle:
+            digest = hashlib.sha256(handle.read()).hexdigest()
+        _write_record(path, digest)
         os.replace(so_file, path)
         return None
     except (OSError, subprocess.SubprocessError) as exc:
         return f"compile failed ({type(exc).__name__}: {exc})"
     finally:
         shutil.rmtree(work, ignore_errors=True)
+
+
+def _record_path(path: Path) -> Path:
+    return path.with_name(path.name + ".sha256")
+
+
+def _write_record(path: Path, digest: str) -> None:
+    handle, temp = tempfile.mkstemp(prefix=".tmp-sha-", dir=path.parent)
+    with os.fdopen(handle, "w", encoding="ascii") as out:
+        out.write(digest + "\n")
+    os.replace(temp, _record_path(path))
+
+
+def _verified_bytes(path: Path) -> bytes | None:
+    """The library's bytes when they match the sha256 its compile recorded; None otherwise."""
+    try:
+        data = path.read_bytes()
+        recorded = _record_path(path).read_text(encoding="ascii").strip()
+    except (OSError, UnicodeDecodeError):
+        return None
+    return data if hashlib.sha256(data).hexdigest() == recorded else None
+
+
+def _open_library(path: Path, data: bytes) -> ctypes.CDLL:
+    """Load ``data`` (the verified bytes of ``path``): from an in-memory file where the system has one, so what
+    runs is exactly what was checked, whatever happens to the file afterwards."""
+    memfd = getattr(os, "memfd_create", None)
+    if memfd is None:
+        return ctypes.CDLL(str(path))
+    fd = memfd(path.name, getattr(os, "MFD_CLOEXEC", 0))
+    try:
+        with open(fd, "wb", closefd=False) as handle:
+            handle.write(data)
+        return ctypes.CDLL(f"/proc/self/fd/{fd}")
+    finally:
+        os.close(fd)  # the mapping keeps the memory
 
 
 class CompiledKernels:
@@ -220,14 +267,25 @@ def load(module, folder: Path) -> CompiledKernels | None:
     with _LOCK:
         if str(path) in _LOADED:
             return _LOADED[str(path)]
-        reason = None
-        for attempt in range(2):  # a library that does not load (e.g. another machine's) is compiled once again
-            if attempt or not path.is_file():
+        reason = _trusted_folder(Path(folder))
+        for attempt in range(2):  # a library that does not match its record or does not load is compiled once again
+            if reason is not None:
+                break
+            data = _verified_bytes(path) if path.is_file() else None
+            if attempt or data is None:
                 reason = _compile(source, path)
                 if reason is not None:
                     break
+                data = _verified_bytes(path)
+                if data is None:
+                    reason = "the library changed while it was compiled"
+                    break
+            untrusted = untrusted_reason(path) or untrusted_reason(_record_path(path))
+            if untrusted is not None:
+                reason = f"not loaded: {untrusted}"
+                break
             try:
-                kernels_obj = CompiledKernels(ctypes.CDLL(str(path)), kernels, int(module.N_PARAMS), path)
+                kernels_obj = CompiledKernels(_open_library(path, data), kernels, int(module.N_PARAMS), path)
             except (OSError, AttributeError) as exc:
                 reason = f"library does not load ({type(exc).__name__})"
                 if attempt == 0:
@@ -238,3 +296,13 @@ def load(module, folder: Path) -> CompiledKernels | None:
             return kernels_obj
         _log.debug("compiled kernels unavailable, numpy code used: %s", reason)
         return None
+
+
+def _trusted_folder(folder: Path) -> str | None:
+    """None when libraries may be compiled into and loaded from ``folder`` (made private when new), else why not."""
+    try:
+        folder.mkdir(mode=0o700, parents=True, exist_ok=True)
+    except OSError as exc:
+        return f"cache folder not writable ({type(exc).__name__})"
+    untrusted = untrusted_reason(folder)
+    return None if untrusted is None else f"not used: {untrusted}"
