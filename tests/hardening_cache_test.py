@@ -188,3 +188,41 @@ def test_generated_model_code_others_could_have_written_is_not_imported(tmp_path
     assert not marker.exists()
     os.chmod(path.parent, 0o700)
     assert model_cache.load_entry("k1", ("f",), tmp_path / "dynamics").f() == 1  # the user's own entry loads
+
+
+def _fresh_units(monkeypatch, tmp_path):
+    import inpipe_design.config.units as units
+
+    monkeypatch.setenv("INPIPE_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(units, "_FACTS", {})
+    monkeypatch.setattr(units, "_KIND_DIMENSIONS", {})
+    monkeypatch.setattr(units, "_FACTS_LOADED", False)
+    return units
+
+
+def test_a_units_cache_with_a_changed_number_is_not_used(monkeypatch, tmp_path):
+    import json
+
+    units = _fresh_units(monkeypatch, tmp_path)
+    assert units.parse_quantity("2.0 kg", "mass") == 2.0
+    path = units._facts_path()
+    header, _, body = path.read_bytes().partition(b"\n")
+    data = json.loads(body)
+    data["units"]["kg"]["scale"] = 1.5  # the scale of kg edited (or a flipped bit), the checksum line kept
+    path.write_bytes(header + b"\n" + json.dumps(data).encode())
+    units = _fresh_units(monkeypatch, tmp_path)
+    assert units.parse_quantity("2.0 kg", "mass") == 2.0
+    units = _fresh_units(monkeypatch, tmp_path)  # and the file was written again, whole
+    assert units.parse_quantity("2.0 kg", "mass") == 2.0
+
+
+def test_a_flipped_bit_in_the_units_cache_is_not_an_error(monkeypatch, tmp_path):
+    units = _fresh_units(monkeypatch, tmp_path)
+    expected = units.parse_quantity("103 mm", "length")
+    path = units._facts_path()
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0x04
+    path.write_bytes(bytes(data))
+    units = _fresh_units(monkeypatch, tmp_path)
+    assert units.parse_quantity("103 mm", "length") == expected
+    assert load_config().robot.mass > 0

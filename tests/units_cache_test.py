@@ -76,7 +76,7 @@ def test_a_damaged_cache_file_is_ignored(monkeypatch, tmp_path):
     expected = units.parse_quantity("103 mm", "length")
     path = units._facts_path()
     assert path.is_file()
-    assert "mm" in json.loads(path.read_text())["units"]
+    assert "mm" in json.loads(path.read_bytes().partition(b"\n")[2])["units"]  # a checksum line, then JSON
     path.write_text("{ broken json")
     _fresh(monkeypatch, tmp_path)
     assert units.parse_quantity("103 mm", "length") == expected

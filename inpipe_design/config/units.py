@@ -14,6 +14,7 @@ facts instead of importing pint. A file that does not parse or does not match is
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import math
 import os
@@ -30,6 +31,8 @@ __all__ = ["registry", "parse_quantity", "UnitParseError", "DIMENSIONS", "format
 #: Extra definitions of the package's registry; part of the unit-facts cache key.
 _DEFINITIONS = ("percent_ = 0.01 = pct",)
 _FACTS_FORMAT = 1
+#: First line of the units cache file: the sha256 of the JSON below it follows (checked before any value is used).
+_FACTS_HEADER = b"inpipe-units-cache sha256="
 
 
 @cache
@@ -295,7 +298,6 @@ def _facts_path() -> Path | None:
     except Exception:  # noqa: BLE001 - no cache then, pint answers every time
         return None
     tag = f"{_FACTS_FORMAT}-{'|'.join(_DEFINITIONS)}"
-    import hashlib
 
     return cache_root() / "units" / f"pint-{version}-{hashlib.sha256(tag.encode()).hexdigest()[:8]}.json"
 
@@ -307,12 +309,17 @@ def _load_facts() -> None:
     if path is None or not path.is_file():
         return
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
+        header, _, body = path.read_bytes().partition(b"\n")
+        if header != _FACTS_HEADER + hashlib.sha256(body).hexdigest().encode("ascii"):
+            raise ValueError("checksum mismatch")  # damaged since it was written: pint answers, the file is redone
+        data = json.loads(body.decode("utf-8"))
         for key, value in data.get("units", {}).items():
             _FACTS.setdefault(key, _UnitFacts(**value))
         _KIND_DIMENSIONS.update({k: v for k, v in data.get("kinds", {}).items() if k not in _KIND_DIMENSIONS})
     except (OSError, ValueError, TypeError):  # damaged or foreign: ignored, rebuilt from pint
         _FACTS.clear()
+        with contextlib.suppress(OSError):
+            path.unlink()
 
 
 def _store_facts() -> None:
@@ -323,8 +330,9 @@ def _store_facts() -> None:
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         handle, temporary = tempfile.mkstemp(prefix=".units-", dir=path.parent)
-        with os.fdopen(handle, "w", encoding="utf-8") as out:
-            json.dump(data, out)
+        body = json.dumps(data).encode("utf-8")
+        with os.fdopen(handle, "wb") as out:
+            out.write(_FACTS_HEADER + hashlib.sha256(body).hexdigest().encode("ascii") + b"\n" + body)
         os.replace(temporary, path)
     except OSError:  # a cache only saves time
         with contextlib.suppress(OSError, UnboundLocalError):
