@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 import yaml
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "configs" / "paper.yaml"
@@ -145,3 +147,53 @@ def test_two_scenarios_of_one_name_are_refused():
     first = load_config().scenarios[0].name
     with pytest.raises(ConfigError, match=rf"scenarios: item 1 has the name '{first}' of item 0"):
         load_config(None, [f"scenarios.1.name={first}"])
+
+
+@pytest.fixture(scope="module")
+def si_text() -> str:
+    """The bundled design as a ``units: SI`` file (what ``inpipe config show`` prints)."""
+    from inpipe_design.config import load_config
+    from inpipe_design.config.resolved import resolved_si_yaml
+
+    return resolved_si_yaml(load_config())
+
+
+def _si_with_stiffness(tmp_path: Path, si_text: str, value: str) -> Path:
+    import re
+
+    path = tmp_path / "si.yaml"
+    text, count = re.subn(r"(?m)^  stiffness: [^#\n]*", f"  stiffness: {value} ", si_text, count=1)
+    assert count == 1
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+
+_never_a_design_number = st.one_of(
+    st.integers(309, 2000).map(lambda digits: "9" * digits),  # past float range
+    st.sampled_from([".inf", ".Inf", "+.inf", ".nan", ".NaN"]),  # spring.stiffness has only a lower bound
+    st.tuples(st.integers(1, 59), st.integers(0, 59)).map(lambda t: f"{t[0]}:{t[1]:02d}"),  # YAML 1.1 base 60
+)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(value=_never_a_design_number)
+def test_an_si_value_that_is_no_finite_decimal_number_is_bad_input(tmp_path, si_text, value):
+    from inpipe_design.config import load_config
+    from inpipe_design.errors import ConfigError
+
+    path = _si_with_stiffness(tmp_path, si_text, value)
+    with pytest.raises(ConfigError, match=r"si\.yaml:\d+: spring\.stiffness = ") as caught:
+        load_config(path)
+    assert "\n" not in str(caught.value)
+
+
+def test_an_si_number_yaml_reads_as_text_is_still_a_number(tmp_path, si_text):
+    from inpipe_design.config import load_config
+
+    assert load_config(_si_with_stiffness(tmp_path, si_text, "6e4")).spring.stiffness == 60000.0
+
+
+def test_a_309_digit_int_on_the_command_line_is_bad_input(cli, tmp_path, si_text):
+    _one_line(cli("config", "validate", _si_with_stiffness(tmp_path, si_text, "1" + "0" * 309)), "spring.stiffness",
+              "out of float range")

@@ -56,8 +56,15 @@ def Qty(kind: str, *, gt: float | None = None, ge: float | None = None, lt: floa
     def _validate(value: Any, info: ValidationInfo) -> float:
         # Re-validating an already resolved config (context={"si": True}) takes SI floats as is.
         si_floats = bool(info.context and info.context.get("si"))
+        if si_floats and isinstance(value, str) and _NUMBER.fullmatch(value.strip()):
+            value = plain_number(value)  # YAML reads 2e0 (no dot) as text: in SI mode it is the number 2
         if si_floats and isinstance(value, int | float) and not isinstance(value, bool):
-            number = float(value)
+            try:
+                number = float(value)
+            except OverflowError:  # an int of hundreds of digits
+                raise ValueError("out of float range (at most about 1.8e308)") from None
+            if not math.isfinite(number):  # as for a value with a unit: a design quantity is a finite number
+                raise ValueError(f"not a finite number; give a finite SI value in {DIMENSIONS[kind][1]}")
         else:
             number = parse_quantity(value, kind)
         bad = (

@@ -126,6 +126,9 @@ def _scalar_problem(node: yaml.ScalarNode) -> tuple[str, str] | None:
         digits = sum(c.isdigit() for c in text)
         if digits > MAX_NUMBER_DIGITS:  # never handed to int(): Python refuses more than 4300 digits anyway
             return shown_value(text, 40), f"a number of {digits} digits is out of float range (at most about 1.8e308)"
+    if node.tag in ("tag:yaml.org,2002:int", "tag:yaml.org,2002:float") and ":" in text:
+        # YAML 1.1 reads 1:30 as 90 (base 60): never what a design value means
+        return shown_value(text, 40), "a base-60 number (YAML 1.1 reads 1:30 as 90); write the value in decimal"
     what, construct = _TYPED[node.tag]
     try:
         value = construct(node)
