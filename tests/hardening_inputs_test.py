@@ -197,3 +197,20 @@ def test_an_si_number_yaml_reads_as_text_is_still_a_number(tmp_path, si_text):
 def test_a_309_digit_int_on_the_command_line_is_bad_input(cli, tmp_path, si_text):
     _one_line(cli("config", "validate", _si_with_stiffness(tmp_path, si_text, "1" + "0" * 309)), "spring.stiffness",
               "out of float range")
+
+
+@pytest.mark.parametrize("command", ["sweep", "optimize"])
+@pytest.mark.parametrize("address", ["not a url", "tcp://", "http//x:1", "host:port"])
+def test_a_scheduler_that_is_no_address_is_bad_input_before_anything_runs(cli, tmp_path, command, address):
+    spec = REPO / "configs" / ("sweeps/spring_pipe_radius.yaml" if command == "sweep" else "optimize/heavier_robot.yaml")
+    _one_line(cli(command, spec, "--executor", "dask", "--scheduler", address, "--out", tmp_path / "out"),
+              "--scheduler", "not a Dask scheduler address")
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_scheduler_address_is_accepted_in_its_usual_forms():
+    from inpipe_design.sweep.executors import check_scheduler_address
+
+    for address in ("tcp://127.0.0.1:8786", "10.0.0.5:8786", "tls://sched.example.org:8786", "tcp://[::1]:8786",
+                    "inproc://10.1.2.3/1234/1"):
+        check_scheduler_address(address)

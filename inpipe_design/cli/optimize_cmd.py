@@ -72,6 +72,10 @@ def optimize(
             raise ConfigError(f"--executor = {executor!r}: not one of {', '.join(_EXECUTORS)}")
         if scheduler and executor != "dask":
             raise ConfigError(f"--scheduler {scheduler}: only used with --executor dask")
+        if scheduler is not None:
+            from inpipe_design.sweep.executors import check_scheduler_address
+
+            check_scheduler_address(scheduler)
         from inpipe_design.optimize.outputs import comparison_text
         from inpipe_design.optimize.runner import outcome_document, run_optimize
         from inpipe_design.optimize.spec import load_optimize_spec

@@ -159,6 +159,10 @@ def sweep(
             raise ConfigError(f"--executor = {executor!r}: not one of {', '.join(EXECUTORS)}")
         if scheduler and executor != "dask":
             raise ConfigError(f"--scheduler {scheduler}: only used with --executor dask")
+        if scheduler is not None:
+            from inpipe_design.sweep.executors import check_scheduler_address
+
+            check_scheduler_address(scheduler)
         if chunk_size is not None and chunk_size < 1:
             raise ConfigError(f"--chunk-size = {chunk_size}: must be >= 1")
         overrides = list(set_ or [])

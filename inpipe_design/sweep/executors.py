@@ -13,6 +13,7 @@ from __future__ import annotations
 import logging
 import multiprocessing
 import os
+import re
 from collections.abc import Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any, Literal
@@ -22,7 +23,7 @@ from inpipe_design.sweep.evaluate import SweepContext, evaluate_chunk
 from inpipe_design.sweep.points import SweepPoint
 
 __all__ = ["BATCH_CHUNK", "SIMULATION_CHUNK", "EXECUTORS", "Executor", "chunked", "default_chunk_size", "run_chunks",
-           "local_workers"]
+           "local_workers", "check_scheduler_address"]
 
 Executor = Literal["serial", "processes", "dask"]
 EXECUTORS: tuple[str, ...] = ("serial", "processes", "dask")
@@ -160,6 +161,18 @@ def _processes(context: SweepContext, chunks: list[list[SweepPoint]], workers: i
         pool.shutdown(wait=True, cancel_futures=True)
 
 
+#: A Dask scheduler address: ``[protocol://]host:port`` (``inproc://`` names need no port).
+_ADDRESS = re.compile(r"(?:(?:tcp|tls|ws|wss|ucx)://)?(?:\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):\d{1,5}|inproc://\S+")
+
+
+def check_scheduler_address(scheduler: str) -> None:
+    """Refuse a ``--scheduler`` that is no address before anything is computed (Dask says so only on connecting)."""
+    if not _ADDRESS.fullmatch(scheduler.strip()):
+        shown = scheduler if len(scheduler) <= 60 else scheduler[:57] + "..."
+        raise ConfigError(f"--scheduler {shown!r}: not a Dask scheduler address; give [tcp://]host:port, e.g. "
+                          "--scheduler tcp://127.0.0.1:8786")
+
+
 def _dask_client(workers: int | None, scheduler: str | None):
     try:
         from distributed import Client, LocalCluster
@@ -167,8 +180,9 @@ def _dask_client(workers: int | None, scheduler: str | None):
         raise ConfigError("--executor dask needs the 'distributed' package (pip install distributed)") from None
     if scheduler:
         try:
+            check_scheduler_address(scheduler)
             return Client(scheduler, timeout="20s"), None
-        except OSError as exc:
+        except (OSError, ValueError, TypeError) as exc:
             raise ConfigError(f"--scheduler {scheduler}: cannot connect to the Dask scheduler ({exc})") from None
     cluster = LocalCluster(n_workers=local_workers(workers), threads_per_worker=1, processes=True,
                            dashboard_address=None, silence_logs=logging.ERROR)
