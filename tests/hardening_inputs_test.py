@@ -202,7 +202,8 @@ def test_a_309_digit_int_on_the_command_line_is_bad_input(cli, tmp_path, si_text
 @pytest.mark.parametrize("command", ["sweep", "optimize"])
 @pytest.mark.parametrize("address", ["not a url", "tcp://", "http//x:1", "host:port"])
 def test_a_scheduler_that_is_no_address_is_bad_input_before_anything_runs(cli, tmp_path, command, address):
-    spec = REPO / "configs" / ("sweeps/spring_pipe_radius.yaml" if command == "sweep" else "optimize/heavier_robot.yaml")
+    spec = REPO / "configs" / ("sweeps/spring_pipe_radius.yaml" if command == "sweep"
+                               else "optimize/heavier_robot.yaml")
     _one_line(cli(command, spec, "--executor", "dask", "--scheduler", address, "--out", tmp_path / "out"),
               "--scheduler", "not a Dask scheduler address")
     assert not (tmp_path / "out").exists()
