@@ -74,6 +74,28 @@ def _wanted(name: str, patterns: tuple[str, ...]) -> bool:
     return any(fnmatch.fnmatchcase(name, p) for p in patterns)
 
 
+def _min_ratio(number: float, low: float) -> float:
+    """A ratio >= 1 exactly when ``number >= low``: number / low for a positive bound, else the margin above the
+    bound over its size (a bound of 0 or below: number / low would flip the sense)."""
+    ratio = number / low if low > 0 else 1.0 + (number - low) / (abs(low) or 1.0)
+    return _on_side(ratio, number >= low)
+
+
+def _max_ratio(number: float, high: float) -> float:
+    """A ratio >= 1 exactly when ``number <= high``: high / number where both are positive, else the margin below
+    the bound over its size."""
+    ratio = high / number if high > 0 and number > 0 else 1.0 + (high - number) / (abs(high) or 1.0)
+    return _on_side(ratio, number <= high)
+
+
+def _on_side(ratio: float, holds: bool) -> float:
+    """The ratio, kept on the side of 1 the comparison itself is on (rounding must not pass a bound missed by an
+    ulp, nor fail one met exactly)."""
+    if math.isnan(ratio):
+        return ratio
+    return max(ratio, 1.0) if holds else min(ratio, math.nextafter(1.0, 0.0))
+
+
 def _to_candidate(context: OptimizeContext, overrides: dict[str, Any], row: dict[str, Any]) -> CandidateRow:
     ratios: dict[str, float] = {}
     for column, value in row.items():
@@ -88,9 +110,9 @@ def _to_candidate(context: OptimizeContext, overrides: dict[str, Any], row: dict
         value = outputs.get(bound.output)
         number = float(value) if isinstance(value, int | float) and not isinstance(value, bool) else math.nan
         if bound.low is not None:
-            ratios[bound_name(bound, "min")] = number / bound.low if bound.low else number + 1.0
+            ratios[bound_name(bound, "min")] = _min_ratio(number, bound.low)
         if bound.high is not None:
-            ratios[bound_name(bound, "max")] = bound.high / number if number else math.inf
+            ratios[bound_name(bound, "max")] = _max_ratio(number, bound.high)
     error = str(row.get("error") or "")
     if context.objective == MIN_MARGIN_RATIO:
         finite = [r for r in ratios.values() if math.isfinite(r)]
@@ -98,7 +120,9 @@ def _to_candidate(context: OptimizeContext, overrides: dict[str, Any], row: dict
     else:
         value = outputs.get(context.objective)
         objective = float(value) if isinstance(value, int | float) and not isinstance(value, bool) else math.nan
-    feasible = (not error and math.isfinite(objective) and bool(ratios)
+    # no ratio at all: a named constraint matched nothing (infeasible), unless the spec constrains nothing
+    constrained = bool(context.margin_patterns or context.output_bounds)
+    feasible = (not error and math.isfinite(objective) and (bool(ratios) or not constrained)
                 and all(r >= 1.0 for r in ratios.values()))
     return CandidateRow(overrides=overrides, objective=objective, ratios=ratios, feasible=feasible, error=error,
                         outputs=outputs)

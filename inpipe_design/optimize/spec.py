@@ -8,13 +8,15 @@ Errors are the sweep spec's: one line naming the file, line, key and what is all
 
 from __future__ import annotations
 
+import copy
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from inpipe_design.config.fields import SafeName
+from inpipe_design.config.fields import SafeName, shown_value
 from inpipe_design.config.files import check_input_file
 from inpipe_design.config.loader import config_from_raw, config_to_si_dict, load_raw, parse_override
 from inpipe_design.errors import ConfigError
@@ -69,8 +71,10 @@ class OutputConstraint(_Strict):
     """An extra constraint on a step output: ``{output: spring.spring_design.outer_coil_diameter_m, max: "45 mm"}``."""
 
     output: str
-    min: str | float | None = None
-    max: str | float | None = None
+    # Any: a bound pydantic cannot take as a float (an int past float range) is named by _plain_number, not
+    # reported as the union's other branch ('all_margins')
+    min: Any = None
+    max: Any = None
 
     @model_validator(mode="after")
     def _a_bound(self) -> OutputConstraint:
@@ -196,6 +200,10 @@ def optimize_plan_from_raw(raw: dict, *, origin: str = "<optimize>", lines: dict
         verify = None
     elif spec.verify == ALL_STEPS or (isinstance(spec.verify, list) and ALL_STEPS in spec.verify):
         verify = tuple(STEP_ORDER)
+    elif not spec.verify:
+        raise ConfigError(f"{_where(origin, lines, ('verify',))}: verify = []: names no step, so the optimum would "
+                          f"pass a check of nothing; give 'design' (every step), 'none' or a list of: "
+                          f"{', '.join(STEP_ORDER)}")
     else:
         unknown = [n for n in spec.verify if n not in STEP_ORDER]
         if unknown:
@@ -237,6 +245,8 @@ def optimize_plan_from_raw(raw: dict, *, origin: str = "<optimize>", lines: dict
         if not high > low:
             raise ConfigError(f"{where}: {label}: high ({high:.6g} {leaf.si_unit}) must be greater than low "
                               f"({low:.6g} {leaf.si_unit})")
+        for end, value in (("low", low), ("high", high)):
+            _check_allowed(base_si, key, value, where, f"{label}.{end}", leaf.si_unit)
         variables.append(VariablePlan(leaf, low, high, (str(bounds.low), str(bounds.high))))
 
     choices = []
@@ -246,6 +256,8 @@ def optimize_plan_from_raw(raw: dict, *, origin: str = "<optimize>", lines: dict
         leaf = _leaf(key, where, label)
         _check_reachable(leaf, base_si, where, label)
         parsed = tuple(_parse(leaf, v, where, f"{label}[{i}]") for i, v in enumerate(values))
+        for i, value in enumerate(parsed):
+            _check_allowed(base_si, key, value, where, f"{label}[{i}]", leaf.si_unit if leaf.numeric else "")
         if len(set(map(repr, parsed))) != len(parsed):
             raise ConfigError(f"{where}: {label}: a value is listed twice")
         choices.append(ChoicePlan(leaf, parsed, tuple(str(v) for v in values)))
@@ -255,6 +267,10 @@ def optimize_plan_from_raw(raw: dict, *, origin: str = "<optimize>", lines: dict
     objective = spec.objective.minimize if sense == "minimize" else spec.objective.maximize
     _check_objective_path(objective, steps, objective_where, f"objective.{sense}")
 
+    if spec.constraints == [] and objective == MIN_MARGIN_RATIO:
+        raise ConfigError(f"{_where(origin, lines, ('constraints',))}: constraints = []: the objective "
+                          f"{MIN_MARGIN_RATIO} is the smallest ratio of the constrained margins, and there are none; "
+                          f"give margin names or '{ALL_MARGINS}'")
     patterns: list[str] = []
     bounds_out: list[OutputBound] = []
     items = [ALL_MARGINS] if spec.constraints == ALL_MARGINS else list(spec.constraints)
@@ -281,6 +297,32 @@ def optimize_plan_from_raw(raw: dict, *, origin: str = "<optimize>", lines: dict
     )
 
 
+def _check_allowed(base_si: dict, key: str, value: Any, where: str, label: str, unit: str) -> None:
+    """A bound or choice the design file's schema refuses would only fail when the optimum is written, after the
+    whole search: refuse it now, with the schema's reason."""
+    from pydantic import ValidationError
+
+    from inpipe_design.config.loader import plain_errors
+    from inpipe_design.config.schema import DesignConfig
+
+    data = copy.deepcopy(base_si)
+    node: Any = data
+    parts = key.split(".")
+    for part in parts[:-1]:
+        node = node[int(part)] if isinstance(node, list) else node[part]
+    node[int(parts[-1]) if isinstance(node, list) else parts[-1]] = value
+    try:
+        DesignConfig.model_validate(data, context={"si": True})
+    except ValidationError as exc:
+        # only the key's own range: a relation between keys may hold again once the other variables move too
+        own = [msg for loc, _, msg in plain_errors(exc.errors(), data) if ".".join(map(str, loc)) == key]
+        if not own:
+            return
+        reason = own[0]
+        shown = f"{value:.6g} {unit}".rstrip() if isinstance(value, float) else shown_value(value)
+        raise ConfigError(f"{where}: {label} = {shown}: {key} does not allow it ({reason})") from None
+
+
 def _output_kind(output: str) -> str | None:
     """The quantity kind of a step output from its SI unit suffix (``..._m`` -> length), longest suffix first."""
     from inpipe_design.config.units import DIMENSIONS
@@ -296,16 +338,28 @@ def _plain_number(value: Any, where: str, label: str, output: str) -> float | No
     if value is None:
         return None
     if isinstance(value, int | float) and not isinstance(value, bool):
-        return float(value)
+        try:
+            number = float(value)
+        except OverflowError:  # an int of hundreds of digits
+            raise ConfigError(f"{where}: {label} = {shown_value(value)}: out of float range (at most about "
+                              "1.8e308)") from None
+        if not math.isfinite(number):  # a NaN bound would hold never (min) or always (max), silently
+            raise ConfigError(f"{where}: {label} = {shown_value(value)}: not a finite number; give a finite bound "
+                              "in the output's SI unit")
+        return number
+    if not isinstance(value, str):
+        raise ConfigError(f"{where}: {label} = {shown_value(value)}: give a number in the output's SI unit, or a "
+                          "quantity with its unit")
     from inpipe_design.config.units import UnitParseError, parse_quantity
 
     kind = _output_kind(output)
     if kind is None:
-        raise ConfigError(f"{where}: {label} = {value!r}: '{output}' has no unit suffix; give a bare number")
+        raise ConfigError(f"{where}: {label} = {shown_value(value)}: '{output}' has no unit suffix; give a bare "
+                          "number")
     try:
         return parse_quantity(value, kind)
     except UnitParseError as exc:
-        raise ConfigError(f"{where}: {label} = {value!r}: {exc}") from None
+        raise ConfigError(f"{where}: {label} = {shown_value(value)}: {exc}") from None
 
 
 def load_optimize_spec(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> OptimizePlan:

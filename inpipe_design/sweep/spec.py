@@ -225,7 +225,7 @@ def _parse(leaf: ConfigLeaf, value: Any, where: str, key: str) -> Any:
     try:
         return parse_leaf_value(leaf, value)
     except ValueError as exc:
-        raise ConfigError(f"{where}: {key} = {value!r}: {exc}") from None
+        raise ConfigError(f"{where}: {key} = {shown_value(value)}: {exc}") from None
 
 
 def _check_reachable(leaf: ConfigLeaf, base_si: dict, where: str, key: str) -> None:
