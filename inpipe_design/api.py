@@ -17,7 +17,8 @@ docs/api.md walks through it.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+import json
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -42,8 +43,10 @@ def load_config(path: str | Path | None = None, overrides: Iterable[str] | None 
     ----------
     path : str or pathlib.Path, optional
         Design YAML file. Default: the bundled paper design.
-    overrides : iterable of str, optional
-        ``"key=value"`` texts with units, as ``--set`` takes them, e.g. ``"robot.mass=2.2 kg"``.
+    overrides : iterable of str or str or mapping, optional
+        ``"key=value"`` texts with units, as ``--set`` takes them, e.g. ``"robot.mass=2.2 kg"`` (one text or a
+        list), or a mapping of key to value: a text with its unit or an SI number, ``{"robot.mass": "2.2 kg"}``,
+        ``{"robot.mass": 2.2}``.
 
     Returns
     -------
@@ -55,7 +58,45 @@ def load_config(path: str | Path | None = None, overrides: Iterable[str] | None 
     inpipe_design.errors.ConfigError
         A bad file, key, unit or value (the message names the key).
     """
-    return _load_config(path, list(overrides or []))
+    return _load_config(path, _override_list(overrides))
+
+
+def _override_list(overrides: Any) -> list:
+    """``--set`` texts from what Python users write: one text, a list of texts, or a mapping of key to value (a
+    text with its unit, or an SI number: ``{"robot.mass": "2.6 kg"}``, ``{"robot.mass": 2.6}``)."""
+    if overrides is None:
+        return []
+    if isinstance(overrides, str):
+        return [overrides]
+    if isinstance(overrides, Mapping):
+        from inpipe_design.sweep.keys import resolve_leaf
+
+        pairs = []
+        for key, value in overrides.items():
+            if not isinstance(key, str):
+                raise ConfigError(f"overrides: key {key!r} is not a config key path such as 'robot.mass'")
+            try:
+                leaf = resolve_leaf(key)
+            except ValueError as exc:
+                raise ConfigError(f"overrides: {exc}") from None
+            if leaf.numeric and isinstance(value, int | float) and not isinstance(value, bool):
+                text = f"{float(value)!r} {leaf.si_unit}" if leaf.si_unit != "1" else repr(float(value))
+            elif isinstance(value, str):
+                text = value
+            else:
+                try:
+                    text = json.dumps(value)  # JSON is YAML: null, true, [1, 2]
+                except (TypeError, ValueError):
+                    raise ConfigError(f"overrides: {key} = {value!r}: give a text with its unit, a number (SI) or "
+                                      "a plain value") from None
+            pairs.append(f"{key}={text}")
+        return pairs
+    texts = list(overrides)
+    for text in texts:
+        if not isinstance(text, str):
+            raise ConfigError(f"overrides: {text!r} is not a 'key.path=value' text; give texts such as "
+                              "'robot.mass=2.6 kg', or a mapping {'robot.mass': '2.6 kg'}")
+    return texts
 
 
 def step_names() -> list[str]:
@@ -78,6 +119,9 @@ def _check_steps(steps: Iterable[str] | None) -> list[str] | None:
 
     names = [steps] if isinstance(steps, str) else list(steps)
     known = [spec.name for spec in all_steps()]  # the chain and the steps outside it (region)
+    if not names:
+        raise ConfigError(f"steps = []: names no step, so nothing would run; give step names ({', '.join(known)}) "
+                          "or None for the whole chain")
     unknown = [n for n in names if n not in known]
     if unknown:
         raise ConfigError(f"steps: unknown step '{unknown[0]}'; steps: {', '.join(known)}")
@@ -222,14 +266,16 @@ def run_design(config: DesignConfig | str | Path | None = None, steps: Iterable[
     config : DesignConfig or str or pathlib.Path, optional
         A loaded design, or a design file to load. Default: the bundled paper design.
     steps : iterable of str, optional
-        Steps to run (with their upstream steps). Default: every step, simulation included.
+        Steps to run (with their upstream steps). Default: every step, simulation included. An empty list is
+        refused (it would run nothing and pass).
     cache : bool or str or pathlib.Path or StepCache, optional
         True: the user's step cache (the one ``inpipe design`` uses); False: compute everything; a folder:
         a step cache there.
     figures : bool, optional
         Render each step's figures (needed by :meth:`DesignResult.write_report`); default True.
-    overrides : iterable of str, optional
-        With a file or None for ``config``: ``--set``-style overrides, e.g. ``"spring.stiffness=50 kN/m"``.
+    overrides : iterable of str or str or mapping, optional
+        With a file or None for ``config``: ``--set``-style overrides, e.g. ``"spring.stiffness=50 kN/m"``, or a
+        mapping as :func:`load_config` takes it.
 
     Returns
     -------
@@ -245,6 +291,7 @@ def run_design(config: DesignConfig | str | Path | None = None, steps: Iterable[
     """
     from inpipe_design.pipeline.run import run_design as _run
 
+    overrides = _override_list(overrides)
     if not isinstance(config, DesignConfig):
         config = load_config(config, overrides)
     elif overrides:

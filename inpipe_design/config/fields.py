@@ -6,6 +6,7 @@ kinds, and stores the SI float. Range limits are checked on the SI value and rep
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from typing import Annotated, Any
@@ -28,9 +29,40 @@ _WORKING_NAME = re.compile(r"\..+\.(partial|old)-.*|\.staging-.*")
 
 
 class Section(BaseModel):
-    """Base of every config section: unknown keys are errors, values are validated on assignment."""
+    """Base of every config section: unknown keys are errors, values are validated on assignment.
+
+    An assigned value is read as the loaded config holds it (``cfg.robot.mass = 2.6``: an SI float) or as text
+    with a unit (``cfg.robot.mass = "2.6 kg"``); one out of range, of the wrong unit or of the wrong type raises
+    :class:`~inpipe_design.errors.ConfigError` naming the key, and the section keeps its value.
+    """
 
     model_config = ConfigDict(extra="forbid")
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name not in type(self).model_fields:
+            super().__setattr__(name, value)  # private attributes (_sources, _origin) and pydantic's own
+            return
+        from pydantic import ValidationError
+
+        from inpipe_design.errors import ConfigError
+
+        try:
+            checked = _field_adapter(type(self), name).validate_python(value, context={"si": True})
+        except ValidationError as exc:
+            error = exc.errors()[0]
+            message = str(error.get("msg", "not allowed")).removeprefix("Value error, ")
+            raise ConfigError(f"{type(self).__name__}.{name} = {shown_value(value)}: {message}") from None
+        # the field's own checks only: a rule between fields (give target_duration or mission_length) may hold
+        # again after the next assignment; the loader and every step check the whole section
+        super().__setattr__(name, checked)
+
+
+@functools.cache
+def _field_adapter(model: type[BaseModel], name: str) -> Any:
+    from pydantic import TypeAdapter
+
+    field = model.model_fields[name]
+    return TypeAdapter(Annotated[field.annotation, *field.metadata] if field.metadata else field.annotation)
 
 
 def describe_range(kind: str, gt=None, ge=None, lt=None, le=None) -> str:
