@@ -285,7 +285,11 @@ def plan_from_raw(raw: dict, *, origin: str = "<sweep>", lines: dict | None = No
             start = _parse(leaf, axis.range.start, where, f"grid.{key}.range.start")
             stop = _parse(leaf, axis.range.stop, where, f"grid.{key}.range.stop")
             num = axis.range.num
-            values = tuple(start + (stop - start) * i / (num - 1) for i in range(num)) if num > 1 else (start,)
+            values = _spaced(start, stop, num)
+            if not all(math.isfinite(v) for v in values):
+                raise ConfigError(f"{where}: grid.{key}.range: the values from {start:.6g} to {stop:.6g} "
+                                  f"{leaf.si_unit} are not all finite numbers")
+        _check_distinct(values, leaf, where, f"grid.{key}" + (".values" if axis.values is not None else ".range"))
         grid.append(GridAxisPlan(leaf, values))
     if spec.combine == "zip" and grid:
         lengths = {axis.leaf.key: len(axis.values) for axis in grid}
@@ -313,11 +317,18 @@ def plan_from_raw(raw: dict, *, origin: str = "<sweep>", lines: dict | None = No
         montecarlo = MonteCarloPlan(mc.samples, mc.seed, mc.method, tuple(vary))
 
     _check_record(spec.record, steps, origin, lines)
+    running = steps_with_needs(steps)
     for index, output in enumerate(spec.plot_outputs):
-        if output.split(".")[0] not in STEP_ORDER:
-            where = _where(origin, lines, ("plot_outputs",))
+        where = _where(origin, lines, ("plot_outputs",))
+        if output.split(".")[0] not in STEP_ORDER or "." not in output:
             raise ConfigError(f"{where}: plot_outputs[{index}] = {output!r}: expected <step>.<summary key>, "
                               f"e.g. 'battery.duration_h'; steps: {', '.join(STEP_ORDER)}")
+        if output.split(".")[0] not in running:  # its column would never exist: no figure, and no word of it
+            raise ConfigError(f"{where}: plot_outputs[{index}] = {output!r}: the step "
+                              f"'{output.split('.')[0]}' is not evaluated by this sweep (steps: {', '.join(running)})")
+        if spec.record.outputs is not None and not _recorded(output, spec.record.outputs):
+            raise ConfigError(f"{where}: plot_outputs[{index}] = {output!r}: not recorded (record.outputs: "
+                              f"{', '.join(spec.record.outputs) or 'none'}); add it there to plot it")
     name = spec.name or (spec_path.stem if spec_path is not None else "sweep")
     return SweepPlan(
         name=name, origin=origin, base_origin=str(base_path), base_raw=base_raw, fixed=dict(spec.set),
@@ -357,6 +368,38 @@ def _resolve_steps(names: list[str], origin: str, lines: dict) -> tuple[str, ...
         raise ConfigError(f"{_where(origin, lines, ('steps',))}: steps = {names!r}: unknown step "
                           f"'{unknown[0]}'; steps: {', '.join(STEP_ORDER)} (or '{ALL_STEPS}' for all)")
     return tuple(n for n in STEP_ORDER if n in names)
+
+
+def _spaced(start: float, stop: float, num: int) -> tuple[float, ...]:
+    """``num`` evenly spaced values from ``start`` to ``stop``, both included; the weighted form where the span
+    itself overflows (1e308 to -1e308)."""
+    if num == 1:
+        return (start,)
+    span = stop - start
+    if math.isfinite(span):
+        inner = [start + span * i / (num - 1) for i in range(1, num - 1)]
+    else:
+        inner = [start * (1 - i / (num - 1)) + stop * (i / (num - 1)) for i in range(1, num - 1)]
+    low, high = min(start, stop), max(start, stop)
+    return (start, *(min(max(v, low), high) for v in inner), stop)  # the ends exactly as given
+
+
+def _check_distinct(values: tuple, leaf: ConfigLeaf, where: str, label: str) -> None:
+    """A value twice on one axis is one design point counted twice (its row is reused as if it were stored)."""
+    seen: dict[str, int] = {}
+    for index, value in enumerate(values):
+        if repr(value) in seen:
+            unit = f" {leaf.si_unit}" if leaf.si_unit != "1" else ""
+            shown = f"{value:.6g}{unit}" if isinstance(value, float) else repr(value)
+            raise ConfigError(f"{where}: {label}: the value {shown} comes twice (items {seen[repr(value)]} and "
+                              f"{index}); each value of an axis once")
+        seen[repr(value)] = index
+
+
+def _recorded(output: str, patterns: list[str]) -> bool:
+    import fnmatch
+
+    return any(fnmatch.fnmatchcase(output, pattern) for pattern in patterns)
 
 
 def _check_record(record: Record, steps: tuple[str, ...], origin: str, lines: dict) -> None:
