@@ -4,6 +4,7 @@ given as its own export target, links to nothing."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 from contextlib import contextmanager
 from pathlib import Path
@@ -215,3 +216,76 @@ def test_a_scheduler_address_is_accepted_in_its_usual_forms():
     for address in ("tcp://127.0.0.1:8786", "10.0.0.5:8786", "tls://sched.example.org:8786", "tcp://[::1]:8786",
                     "inproc://10.1.2.3/1234/1"):
         check_scheduler_address(address)
+
+
+def _with(tmp_path: Path, si_text: str, old: str, new: str) -> Path:
+    assert old in si_text
+    path = tmp_path / "d.yaml"
+    path.write_text(si_text.replace(old, new, 1), encoding="utf-8")
+    return path
+
+
+@pytest.mark.parametrize(("key", "words"), [("1", "a whole number"), ("yes", "true or false"), ("~", "null"),
+                                            ("2.5", "a number")])
+def test_a_key_yaml_reads_as_no_name_is_bad_input_with_its_line(tmp_path, si_text, key, words):
+    from inpipe_design.config import load_config
+    from inpipe_design.errors import ConfigError
+
+    path = _with(tmp_path, si_text, "\npipe:\n", f"\npipe:\n  {key}: 3\n")
+    line = path.read_text().splitlines().index(f"  {key}: 3") + 1
+    with pytest.raises(ConfigError, match=rf"d\.yaml:{line}: pipe: the key '{re.escape(key)}' reads as {words}"):
+        load_config(path)
+
+
+def test_a_merge_key_copy_of_a_scenario_with_its_own_name_is_accepted(tmp_path, si_text):
+    from inpipe_design.config import load_config
+    from inpipe_design.errors import ConfigError
+
+    first = load_config().scenarios[0].name
+    path = _with(tmp_path, si_text, f"  - name: {first}\n", f"  - &first\n    name: {first}\n")
+    text = path.read_text(encoding="utf-8")
+    copy = "  - <<: *first\n    name: copy-of-first\n    velocity: 0.2\n"
+    assert "\ncriteria:" in text  # the section after the scenarios
+    path.write_text(text.replace("\ncriteria:", "\n" + copy.rstrip("\n") + "\ncriteria:", 1), encoding="utf-8")
+    config = load_config(path)
+    names = [s.name for s in config.scenarios]
+    assert names[0] == first and names[-1] == "copy-of-first"
+    assert config.scenarios[-1].velocity == 0.2 and config.scenarios[-1].phi0 == config.scenarios[0].phi0
+    twice = path.read_text().replace("    velocity: 0.2\n", "    velocity: 0.2\n    velocity: 0.3\n")
+    path.write_text(twice, encoding="utf-8")
+    with pytest.raises(ConfigError, match="duplicate key 'scenarios.*velocity'"):
+        load_config(path)  # the mapping's own keys still may not clash
+
+
+def test_a_large_file_without_aliases_is_not_an_alias_bomb(tmp_path, si_text):
+    from inpipe_design.config.loader import MAX_YAML_VALUES, load_raw
+
+    rows = "".join(f"  - {{name: s{i}, phi0: 0.0, psi0: 0.0, velocity: 0.1, duration: 1.0, a: 1, b: 2, c: 3, "
+                   f"d: 4, e: 5, f: 6, g: 7}}\n" for i in range(4500))
+    path = tmp_path / "many.yaml"
+    path.write_text("scenarios:\n" + rows, encoding="utf-8")
+    assert 4500 * (2 * 12 + 1) > MAX_YAML_VALUES  # every key, value and mapping counts
+    raw, _ = load_raw(path)
+    assert len(raw["scenarios"]) == 4500
+
+
+def test_an_alias_bomb_is_still_refused(tmp_path):
+    from inpipe_design.config.loader import load_raw
+    from inpipe_design.errors import ConfigError
+
+    lines = ["a0: [x, x, x, x, x, x, x, x, x, x]"] + [f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 10) + "]"
+                                                     for i in range(1, 7)]
+    lines[0] = "a0: &a0 [x, x, x, x, x, x, x, x, x, x]"
+    path = tmp_path / "bomb.yaml"
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    with pytest.raises(ConfigError, match="alias expansion is capped"):
+        load_raw(path)
+
+
+def test_a_region_step_of_1e_300_deg_gives_a_short_count():
+    from inpipe_design.config import load_config
+    from inpipe_design.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"the grid has about 1e603 points per velocity") as caught:
+        load_config(None, ["region.step=1e-300 deg"])
+    assert len(str(caught.value)) < 300

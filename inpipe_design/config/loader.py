@@ -153,6 +153,7 @@ def _check_tree(root: yaml.Node) -> None:
     """
     size: dict[int, int] = {}
     height: dict[int, int] = {}
+    own_keys: dict[int, set[int]] = {}
     entered: set[int] = set()
     stack: list[tuple[yaml.Node, tuple, bool]] = [(root, (), False)]
     while stack:
@@ -181,12 +182,35 @@ def _check_tree(root: yaml.Node) -> None:
                 raise _LimitError(node.start_mark.line + 1, path, problem[1], problem[0])
             size[key], height[key] = 1, 1
             continue
+        if isinstance(node, yaml.MappingNode):
+            _check_keys(node, path)
+            own_keys[key] = {id(k) for k, _ in node.value}
         entered.add(key)
         stack.append((node, path, True))
         stack.extend((child, sub, False) for child, sub in reversed(children))
-    if size[id(root)] > MAX_YAML_VALUES:
+    # Without aliases the tree is the file itself (its size capped by MAX_FILE_BYTES): only an expansion is capped
+    if size[id(root)] > MAX_YAML_VALUES and size[id(root)] > len(size):
         raise _LimitError(root.start_mark.line + 1, (), f"YAML aliases expand to more than {MAX_YAML_VALUES} values "
                           f"(a design file holds a few hundred); alias expansion is capped")
+    root.inpipe_own_keys = own_keys  # type: ignore[attr-defined]  # merge keys: what each mapping itself gives
+
+
+_KEY_KINDS = {"tag:yaml.org,2002:int": "a whole number", "tag:yaml.org,2002:float": "a number",
+              "tag:yaml.org,2002:bool": "true or false", "tag:yaml.org,2002:null": "null (nothing)",
+              "tag:yaml.org,2002:timestamp": "a date"}
+
+
+def _check_keys(node: yaml.MappingNode, path: tuple) -> None:
+    """Every key is a name: YAML reads an unquoted 1, yes or ~ as a number, a truth value or null."""
+    for key_node, _ in node.value:
+        line = key_node.start_mark.line + 1
+        if not isinstance(key_node, yaml.ScalarNode):
+            raise _LimitError(line, path, "a key is a list or a mapping; keys are names such as 'radius'")
+        kind = _KEY_KINDS.get(key_node.tag)
+        if kind is not None:
+            text = shown_value(str(key_node.value), 40)
+            raise _LimitError(line, path, f"the key {text} reads as {kind}; keys are names: quote it if it is "
+                              f"one (\"{str(key_node.value)[:40]}\": ...)")
 
 
 def _children(node: yaml.Node, path: tuple) -> list[tuple[yaml.Node, tuple]]:
@@ -218,26 +242,31 @@ def _parse_yaml(text: str) -> tuple[Any, yaml.Node | None]:
         loader.dispose()
 
 
-def _compose_lines(node: yaml.Node, prefix: tuple, lines: dict[tuple, int], origin: str = "<yaml>") -> None:
+def _compose_lines(node: yaml.Node, prefix: tuple, lines: dict[tuple, int], origin: str = "<yaml>",
+                   own_keys: dict[int, set[int]] | None = None) -> None:
     """Record the line of every key; a key given twice in one mapping is an error (YAML keeps the last silently).
 
-    Runs after :func:`_check_tree`, so the expanded tree is bounded and has no cycle.
+    Runs after :func:`_check_tree`, so the expanded tree is bounded and has no cycle. ``own_keys`` (the key nodes
+    each mapping itself holds, from :func:`_check_tree`) tells keys a ``<<: *anchor`` merge brought in: the
+    mapping's own key overrides those (a scenario copied with another name), and only its own keys can clash.
     """
     if isinstance(node, yaml.MappingNode):
-        seen: dict[str, int] = {}
+        seen: dict[str, tuple[int, bool]] = {}
+        own = own_keys.get(id(node)) if own_keys is not None else None
         for key_node, value_node in node.value:
             key = (*prefix, str(key_node.value))
             line = key_node.start_mark.line + 1
-            if key[-1] in seen:
+            merged = own is not None and id(key_node) not in own
+            if key[-1] in seen and not merged and not seen[key[-1]][1]:
                 dotted = ".".join(str(p) for p in key)
-                raise ConfigError(f"{origin}:{line}: duplicate key '{dotted}' (first given on line {seen[key[-1]]}); "
-                                  f"give each key once")
-            seen[key[-1]] = line
+                raise ConfigError(f"{origin}:{line}: duplicate key '{dotted}' (first given on line "
+                                  f"{seen[key[-1]][0]}); give each key once")
+            seen[key[-1]] = (line, merged)
             lines[key] = line
-            _compose_lines(value_node, key, lines, origin)
+            _compose_lines(value_node, key, lines, origin, own_keys)
     elif isinstance(node, yaml.SequenceNode):
         for index, item in enumerate(node.value):
-            _compose_lines(item, (*prefix, index), lines, origin)
+            _compose_lines(item, (*prefix, index), lines, origin, own_keys)
 
 
 def _read_text(path: Path) -> str:
@@ -290,7 +319,7 @@ def load_raw(path: str | Path) -> tuple[dict[str, Any], dict[tuple, int]]:
     lines: dict[tuple, int] = {}
     if node is not None:
         try:
-            _compose_lines(node, (), lines, str(path))
+            _compose_lines(node, (), lines, str(path), getattr(node, "inpipe_own_keys", None))
         except RecursionError:
             raise ConfigError(f"{path}: nested too deeply to be a design file") from None
     return data, lines

@@ -57,7 +57,9 @@ class Region(Section):
         points = (2 * math.floor(self.phi_range / self.step + 1e-9) + 1) * (
             2 * math.floor(self.psi_range / self.step + 1e-9) + 1)
         if points > MAX_REGION_POINTS:
-            raise ValueError(f"the grid has {points} points per velocity (region.step "
+            # a step of 1e-300 deg makes a count of 600 digits: a count past a billion reads as a power of ten
+            shown = f"{points:,}" if points < 10**9 else f"about 1e{len(str(points)) - 1}"
+            raise ValueError(f"the grid has {shown} points per velocity (region.step "
                              f"{math.degrees(self.step):.4g} deg over +/-{math.degrees(self.phi_range):.4g} x "
                              f"+/-{math.degrees(self.psi_range):.4g} deg), more than {MAX_REGION_POINTS}: "
                              f"raise region.step or narrow the ranges")
