@@ -130,3 +130,34 @@ def test_optimize_killed_while_writing_leaves_the_previous_results_whole(cli, tm
     assert cli("optimize", spec, "--out", out).exit_code == 130
     assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before
     assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == []
+
+
+def test_json_tells_an_infinite_value_from_a_missing_one():
+    import json
+    import math
+
+    from inpipe_design.report.output import dumps_json
+
+    document = json.loads(dumps_json({"upper": math.inf, "lower": -math.inf, "missing": math.nan,
+                                      "listed": [1.0, math.inf]}))
+    assert document == {"upper": "inf", "lower": "-inf", "missing": None, "listed": [1.0, "inf"]}
+
+
+def test_the_pid_documents_infinite_gain_margin_is_inf_not_null(cli):
+    import json
+
+    data = json.loads(cli("pid", "--json").stdout)
+    found = []
+
+    def walk(node, path=""):
+        if isinstance(node, dict):
+            for key, value in node.items():
+                walk(value, f"{path}.{key}")
+        elif isinstance(node, list):
+            for index, value in enumerate(node):
+                walk(value, f"{path}[{index}]")
+        elif "gain_margin" in path and node in ("inf", "-inf"):
+            found.append(path)
+
+    walk(data)
+    assert found  # the PID loop's gain margin without a phase crossover reads as infinite

@@ -23,11 +23,17 @@ from typing import Any
 
 from inpipe_design.pipeline.result import StepResult
 
-__all__ = ["to_jsonable", "dumps_json", "staged_folder", "swapped_folder", "write_step_files"]
+__all__ = ["JSON_INFINITY", "to_jsonable", "dumps_json", "staged_folder", "swapped_folder", "write_step_files"]
+
+
+#: How JSON documents write an infinite number (JSON has no literal for it): a string, so a reader can tell it
+#: from a missing value (NaN, written as null). docs/report.md, "JSON".
+JSON_INFINITY = "inf"
 
 
 def to_jsonable(value: Any, *, keep_nonfinite: bool = False) -> Any:
-    """Plain JSON types: numpy -> Python, NaN/inf -> None, tuples -> lists, dataclass-like via to_dict.
+    """Plain JSON types: numpy -> Python, inf -> ``"inf"`` / ``"-inf"``, NaN -> None, tuples -> lists,
+    dataclass-like via to_dict.
 
     ``keep_nonfinite`` keeps NaN/inf floats (for text such as the calculation sheet, where an infinite
     gain margin must read ``inf``, not ``None``).
@@ -45,7 +51,11 @@ def to_jsonable(value: Any, *, keep_nonfinite: bool = False) -> Any:
     if np is not None and isinstance(value, np.generic):
         return plain(value.item())
     if isinstance(value, float):
-        return value if keep_nonfinite or math.isfinite(value) else None
+        if keep_nonfinite or math.isfinite(value):
+            return value
+        if math.isinf(value):  # infinite (a gain margin of a loop that never crosses -180 deg): not missing
+            return JSON_INFINITY if value > 0 else f"-{JSON_INFINITY}"
+        return None
     if isinstance(value, complex):
         return [plain(value.real), plain(value.imag)]
     if hasattr(value, "to_dict"):
