@@ -161,3 +161,18 @@ def test_the_pid_documents_infinite_gain_margin_is_inf_not_null(cli):
 
     walk(data)
     assert found  # the PID loop's gain margin without a phase crossover reads as infinite
+
+
+def test_out_as_a_link_to_a_report_elsewhere_replaces_that_report_and_keeps_the_link(tmp_path):
+    elsewhere = tmp_path / "elsewhere" / "report"
+    with swapped_folder(elsewhere) as building:
+        (building / "a.txt").write_text("old")
+    link = tmp_path / "here" / "link"
+    link.parent.mkdir()
+    link.symlink_to(elsewhere, target_is_directory=True)
+    with swapped_folder(link) as building:
+        (building / "a.txt").write_text("new")
+    assert link.is_symlink() and (link / "a.txt").read_text() == "new"
+    assert (elsewhere / "a.txt").read_text() == "new"
+    assert sorted(p.name for p in link.parent.iterdir()) == ["link"]
+    assert sorted(p.name for p in elsewhere.parent.iterdir()) == ["report"]

@@ -167,6 +167,10 @@ def swapped_folder(target: Path):
     folder is built leaves ``target`` untouched.
     """
     target = Path(target)
+    if target.is_symlink():
+        # a link to a report folder: the folder it names is replaced, the link stays (swapping the link itself
+        # would turn it into a folder and leave a .<link>.partial-* link behind that rmtree cannot remove)
+        target = target.resolve()
     target.parent.mkdir(parents=True, exist_ok=True)
     _restore_orphaned(target)
     for stale in stale_partials(target):  # left by a killed run: never complete, never the report
