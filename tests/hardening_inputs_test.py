@@ -289,3 +289,18 @@ def test_a_region_step_of_1e_300_deg_gives_a_short_count():
     with pytest.raises(ConfigError, match=r"the grid has about 1e603 points per velocity") as caught:
         load_config(None, ["region.step=1e-300 deg"])
     assert len(str(caught.value)) < 300
+
+
+@pytest.mark.parametrize(("text", "words"), [("2 kg^0", "has unit 'no unit' but a mass"),
+                                             ("2 kg**0", "has unit 'no unit' but a mass"),
+                                             ("2 foo^0", "unknown unit 'foo'")])
+def test_a_unit_to_the_power_zero_is_read_as_no_unit(text, words, monkeypatch, tmp_path):
+    import inpipe_design.config.units as units
+    from inpipe_design.config import load_config
+    from inpipe_design.errors import ConfigError
+
+    monkeypatch.setattr(units, "_FACTS", {})  # ask pint, not the facts an earlier test read
+    monkeypatch.setenv("INPIPE_CACHE_DIR", str(tmp_path))
+    with pytest.raises(ConfigError, match=words):
+        load_config(None, [f"robot.mass={text}"])
+    assert load_config(None, ["robot.mass=2 kg*m^0"]).robot.mass == 2.0

@@ -205,7 +205,9 @@ class _UnitGrammar:
         atom = self._atom(depth)
         if self._peek() in ("^", "**"):
             self._take()
-            atom = f"{atom} ** {self._exponent()}"
+            exponent = self._exponent()
+            # pint cannot parse 'kg ** 0' (KeyError 'kilogram'); kg/kg is the same unit, 1, and names kg still
+            atom = f"({atom} / {atom})" if exponent in ("(0)", "(-0)") else f"{atom} ** {exponent}"
         return atom
 
     def _atom(self, depth: int) -> str:
@@ -346,6 +348,9 @@ def _dimensions_of(container) -> dict:
 def _facts_from_pint(canonical: str, text: str) -> _UnitFacts:
     reg = registry()
     try:
+        if "/" in canonical:  # 'foo / foo' (a zero power, from the grammar) cancels before pint looks the name up
+            for name in set(re.findall(r"[A-Za-z_][A-Za-z0-9_]*", canonical)):
+                reg.parse_units(name)
         units = reg.parse_units(canonical)
     except Exception as exc:  # pint: UndefinedUnitError and relatives for a name it does not know
         name = getattr(exc, "unit_names", None) or getattr(exc, "args", [""])[:1]
