@@ -99,3 +99,4 @@ def test_bounds_the_design_file_refuses_are_bad_input_before_the_search(cli, tmp
     choices = _spec(tmp_path, variables={}, choices={"robot.mass": ["2 kg", "200 kg"]})
     with pytest.raises(ConfigError, match=r"choices\.robot\.mass\[1\] = 200 kg: robot.mass does not allow it"):
         load_optimize_spec(choices)
+

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 from inpipe_design.config.schema_control import Criteria
 from inpipe_design.sim.metrics import RunMetrics
@@ -91,4 +92,15 @@ def scenario_margins(name: str, metrics: RunMetrics, criteria: Criteria, *, open
                         source=continuous,
                         description=f"RMS current over the run of any driver channel (channels: {rms} A)"),
             ]
+    if math.isfinite(lost):
+        margins = [_unjudged(m, lost, cause) for m in margins]
     return margins
+
+
+def _unjudged(margin: Margin, lost: float, cause: str) -> Margin:
+    """A run that left the model has no samples after ``lost``: a largest value measured before it only bounds the
+    run's from below, so it can fail a margin but never pass one (a driver current of 0 A over the first 5 ms)."""
+    if not margin.passed:
+        return margin if margin.cause else replace(margin, cause=cause)
+    return replace(margin, value=math.nan, passed=False, cause=cause,
+                   description=f"not judged: the run ended at t = {lost:.3g} s; {margin.description}")
