@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import fnmatch
 import math
+import os
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -140,7 +141,8 @@ def _run(context: OptimizeContext, chunks: list[list[SweepPoint]]):
             context.pool = ProcessPoolExecutor(max_workers=local_workers(context.workers),
                                                mp_context=executors._start_forkserver(),
                                                initializer=executors._init_worker,
-                                               initargs=(context.sweep, executors._inpipe_environment()))
+                                               initargs=(context.sweep, executors._inpipe_environment(),
+                                                         os.getpid()))
         return list(context.pool.map(executors._evaluate_in_worker, chunks))
     if context.executor == "dask" and context.client is not None:
         from inpipe_design.sweep.evaluate import evaluate_chunk

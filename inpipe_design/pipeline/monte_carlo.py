@@ -6,6 +6,8 @@ then integrates the runs vectorized per worker process (``sim.batch.run_many``).
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from inpipe_design.config.schema import DesignConfig
@@ -26,7 +28,11 @@ def design_setup(config: DesignConfig) -> SimSetup:
 _WORKER: dict = {}
 
 
-def _worker_init(config: DesignConfig) -> None:
+def _worker_init(config: DesignConfig, parent_pid: int | None = None) -> None:
+    if parent_pid is not None:
+        from inpipe_design.pipeline.workers import end_with
+
+        end_with(parent_pid)
     _WORKER["config"], _WORKER["setup"] = config, design_setup(config)
 
 
@@ -60,6 +66,7 @@ def monte_carlo_design(config: DesignConfig, *, runs: int, phi_range: float, psi
     else:
         from concurrent.futures import ProcessPoolExecutor
 
-        with ProcessPoolExecutor(max_workers=workers, initializer=_worker_init, initargs=(config,)) as pool:
+        with ProcessPoolExecutor(max_workers=workers, initializer=_worker_init,
+                                 initargs=(config, os.getpid())) as pool:
             metrics = [m for part in pool.map(_worker_runs, jobs) for m in part]
     return MonteCarloResult(phi0, psi0, metrics)

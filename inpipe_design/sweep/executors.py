@@ -92,8 +92,12 @@ def _serial(context: SweepContext, chunks: list[list[SweepPoint]]) -> Iterator[R
 _WORKER_CONTEXT: SweepContext | None = None
 
 
-def _init_worker(context: SweepContext, environment: dict[str, str]) -> None:
+def _init_worker(context: SweepContext, environment: dict[str, str], parent_pid: int | None = None) -> None:
     global _WORKER_CONTEXT
+    if parent_pid is not None:
+        from inpipe_design.pipeline.workers import end_with
+
+        end_with(parent_pid)  # a SIGKILLed sweep leaves no worker computing on
     # The forkserver outlives this sweep (it is started once per parent process), so it may carry an
     # older environment: use the parent's current INPIPE_* settings (e.g. INPIPE_CACHE_DIR).
     for name in [k for k in os.environ if k.startswith("INPIPE_") and k not in environment]:
@@ -141,7 +145,7 @@ def _start_forkserver() -> multiprocessing.context.BaseContext:
 def _processes(context: SweepContext, chunks: list[list[SweepPoint]], workers: int) -> Iterator[Rows]:
     mp_context = _start_forkserver()
     pool = ProcessPoolExecutor(max_workers=min(workers, max(1, len(chunks))), mp_context=mp_context,
-                               initializer=_init_worker, initargs=(context, _inpipe_environment()))
+                               initializer=_init_worker, initargs=(context, _inpipe_environment(), os.getpid()))
     try:
         # Keep a bounded number of chunks in flight so an interrupt stops quickly.
         pending = set()
