@@ -176,3 +176,22 @@ def test_out_as_a_link_to_a_report_elsewhere_replaces_that_report_and_keeps_the_
     assert (elsewhere / "a.txt").read_text() == "new"
     assert sorted(p.name for p in link.parent.iterdir()) == ["link"]
     assert sorted(p.name for p in elsewhere.parent.iterdir()) == ["report"]
+
+
+def test_a_step_command_does_not_write_into_a_folder_of_the_users_own_files(cli, tmp_path, monkeypatch):
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "drag.json").write_text("my own notes\n")
+    monkeypatch.setattr("inpipe_design.pipeline.design.run_until", _never)
+    result = cli("drag", "--out", mine)
+    assert result.exit_code == 2 and "holds files this toolkit did not write" in result.stderr
+    assert (mine / "drag.json").read_text() == "my own notes\n"
+    monkeypatch.undo()
+    ours = tmp_path / "ours"
+    assert cli("drag", "--out", ours).exit_code == 0
+    assert cli("drag", "--out", ours).exit_code == 0  # a folder it wrote is written again
+    assert (ours / ".inpipe-output").is_file() and (ours / "drag.json").is_file()
+
+
+def _never(*args, **kwargs):
+    raise AssertionError("computed before the output folder was checked")

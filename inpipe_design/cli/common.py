@@ -102,8 +102,10 @@ def load(config_path: Path | None, overrides: list[str] | None, *, out: Path | N
     computing (a path that cannot be written fails in a second, not after the run)."""
     if out is not None:
         from inpipe_design.config.files import check_output_folder
+        from inpipe_design.report.output import check_output_target
 
         check_output_folder(out, "--out", replaced=False)
+        check_output_target(out)
     return load_config(config_path, overrides or [])
 
 

@@ -23,7 +23,8 @@ from typing import Any
 
 from inpipe_design.pipeline.result import StepResult
 
-__all__ = ["JSON_INFINITY", "to_jsonable", "dumps_json", "staged_folder", "swapped_folder", "write_step_files"]
+__all__ = ["JSON_INFINITY", "OUTPUT_MARKER", "check_output_target", "to_jsonable", "dumps_json", "staged_folder",
+           "swapped_folder", "write_step_files"]
 
 
 #: How JSON documents write an infinite number (JSON has no literal for it): a string, so a reader can tell it
@@ -208,10 +209,33 @@ def swapped_folder(target: Path):
         shutil.rmtree(aside, ignore_errors=True)
 
 
+#: Written into every folder a step command's ``--out`` fills: files are only ever written into a folder that holds
+#: it (or a new or empty one), so a user's own files of the same names are never overwritten.
+OUTPUT_MARKER = ".inpipe-output"
+#: The report folder's marker (report/folder.py); a step command may add its files to a report folder.
+_REPORT_MARKER = ".inpipe-report"
+
+
+def check_output_target(target: Path) -> None:
+    """``target`` is new, empty or a folder this toolkit wrote into (it holds a marker); else ConfigError."""
+    from inpipe_design.errors import ConfigError
+
+    target = Path(target)
+    if not target.is_dir() or not any(target.iterdir()):
+        return
+    if (target / OUTPUT_MARKER).is_file() or (target / _REPORT_MARKER).is_file():
+        return
+    raise ConfigError(f"--out {target}: the folder holds files this toolkit did not write (no {OUTPUT_MARKER} "
+                      "marker); they could be overwritten, so give a new or empty folder")
+
+
 def write_step_files(target: Path, results: Iterable[StepResult], document: dict, json_name: str) -> list[Path]:
     """Write the JSON document, every table (CSV) and every figure (PNG) of ``results`` into ``target``."""
+    check_output_target(target)
     written = []
     with staged_folder(target) as staging:
+        (staging / OUTPUT_MARKER).write_text("inpipe-design output folder: commands write only into folders that "
+                                             "hold this file\n", encoding="utf-8")
         (staging / json_name).write_text(dumps_json(document) + "\n", encoding="utf-8")
         written.append(target / json_name)
         for result in results:
