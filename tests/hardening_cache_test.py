@@ -226,3 +226,18 @@ def test_a_flipped_bit_in_the_units_cache_is_not_an_error(monkeypatch, tmp_path)
     units = _fresh_units(monkeypatch, tmp_path)
     assert units.parse_quantity("103 mm", "length") == expected
     assert load_config().robot.mass > 0
+
+
+def test_a_cached_step_keeps_its_vector_figures_for_the_pdf(tmp_path):
+    from matplotlib.figure import Figure
+
+    from inpipe_design.plots.output import figure_from_bytes
+
+    config = load_config()
+    cache = StepCache(tmp_path / "steps")
+    first = run_design(config, cache=cache, steps=["drag"])
+    again = run_design(config, cache=cache, steps=["drag"])
+    assert again.records["drag"].cache_hit
+    assert set(again.figures_vector["drag"]) == set(first.figures_vector["drag"]) != set()
+    assert all(isinstance(figure_from_bytes(blob), Figure) for blob in again.figures_vector["drag"].values())
+    assert again.figures_png["drag"] == first.figures_png["drag"]
