@@ -118,7 +118,7 @@ def _check_steps(steps: Iterable[str] | None) -> list[str] | None:
     from inpipe_design.pipeline.design import all_steps
 
     names = [steps] if isinstance(steps, str) else list(steps)
-    known = [spec.name for spec in all_steps()]  # the chain and the steps outside it (region)
+    known = [spec.name for spec in all_steps()]  # the chain and the steps outside it (region, network)
     if not names:
         raise ConfigError(f"steps = []: names no step, so nothing would run; give step names ({', '.join(known)}) "
                           "or None for the whole chain")
