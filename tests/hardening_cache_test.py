@@ -241,3 +241,9 @@ def test_a_cached_step_keeps_its_vector_figures_for_the_pdf(tmp_path):
     assert set(again.figures_vector["drag"]) == set(first.figures_vector["drag"]) != set()
     assert all(isinstance(figure_from_bytes(blob), Figure) for blob in again.figures_vector["drag"].values())
     assert again.figures_png["drag"] == first.figures_png["drag"]
+
+
+def test_an_entry_cannot_name_a_class_reached_through_a_modules_imports():
+    for name in ("inpipe_design.dynamics.compiled:subprocess.Popen", "inpipe_design.pipeline.codec:dataclasses.Field"):
+        with pytest.raises(ValueError, match="library layers"):
+            codec.decode({"$dc": name, "f": {}}, {})

@@ -175,8 +175,8 @@ class _Reader:
         cls: Any = importlib.import_module(module_name)
         for part in qualname.split("."):
             cls = getattr(cls, part)
-        if not isinstance(cls, type):
-            raise ValueError(f"{name} is not a class")
+        if not isinstance(cls, type) or not cls.__module__.startswith(_MODULES):  # not one reached through imports
+            raise ValueError(f"{name} is not a class of the package's library layers")
         return cls
 
     def model(self, name: Any, fields: Any, depth: int) -> Any:
