@@ -195,3 +195,27 @@ def test_a_step_command_does_not_write_into_a_folder_of_the_users_own_files(cli,
 
 def _never(*args, **kwargs):
     raise AssertionError("computed before the output folder was checked")
+
+
+@pytest.fixture
+def immutable_folder(tmp_path):
+    """A folder with the immutable attribute (chattr +i; root on ext4 and the like), removed again afterwards."""
+    import shutil
+    import subprocess
+
+    folder = tmp_path / "immutable"
+    folder.mkdir()
+    (folder / ".inpipe-optimize").write_text("")  # an earlier results folder: only the attribute stops the run
+    chattr = shutil.which("chattr")
+    if chattr is None or subprocess.run([chattr, "+i", str(folder)], capture_output=True).returncode != 0:
+        pytest.skip("chattr +i is not available here")
+    try:
+        yield folder
+    finally:
+        subprocess.run([chattr, "-i", str(folder)], capture_output=True)
+
+
+def test_optimize_into_an_immutable_folder_fails_before_the_search(cli, tmp_path, no_search, immutable_folder):
+    result = cli("optimize", _optimize_spec(tmp_path), "--out", immutable_folder)
+    assert result.exit_code == 2, result.stdout + result.stderr
+    assert f"--out {immutable_folder}: cannot write there" in result.stderr
