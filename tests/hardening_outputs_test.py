@@ -219,3 +219,12 @@ def test_optimize_into_an_immutable_folder_fails_before_the_search(cli, tmp_path
     result = cli("optimize", _optimize_spec(tmp_path), "--out", immutable_folder)
     assert result.exit_code == 2, result.stdout + result.stderr
     assert f"--out {immutable_folder}: cannot write there" in result.stderr
+
+
+def test_a_swap_leaves_no_marker_in_the_new_folder_and_the_old_one_is_gone(tmp_path):
+    target = tmp_path / "report"
+    for text in ("old", "new"):
+        with swapped_folder(target) as building:
+            (building / "a.txt").write_text(text)
+    assert sorted(p.name for p in target.iterdir()) == ["a.txt"] and (target / "a.txt").read_text() == "new"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]

@@ -187,9 +187,15 @@ def swapped_folder(target: Path):
     except BaseException:
         shutil.rmtree(building, ignore_errors=True)
         raise
-    if target.exists() and _exchange(building, target):
-        shutil.rmtree(building, ignore_errors=True)  # now holds the previous folder
-        return
+    if target.exists():
+        # the previous folder goes to the building folder's name: marked, a run killed before its removal leaves
+        # a partial the next run may delete
+        marked = _mark(target / BUILDING_MARKER)
+        if _exchange(building, target):
+            shutil.rmtree(building, ignore_errors=True)  # now holds the previous folder
+            return
+        if marked:
+            (target / BUILDING_MARKER).unlink(missing_ok=True)
     aside = None
     try:
         if target.exists():
@@ -207,6 +213,14 @@ def swapped_folder(target: Path):
         raise
     if aside is not None:
         shutil.rmtree(aside, ignore_errors=True)
+
+
+def _mark(path: Path) -> bool:
+    try:
+        path.write_text("inpipe-design: a folder being swapped\n", encoding="utf-8")
+    except OSError:  # a marker only lets a later run clean up: its absence costs a leftover, never data
+        return False
+    return True
 
 
 #: Written into every folder a step command's ``--out`` fills: files are only ever written into a folder that holds
