@@ -106,7 +106,7 @@ def check_output_folder(path: Path, option: str = "--out", *, replaced: bool = T
                           "link or give another folder")
     if mode is not None and not stat.S_ISDIR(mode):
         kind = special_kind(mode) or "a file"
-        raise ConfigError(f"{option} {path}: is {kind}, not a folder; give a new or report folder")
+        raise ConfigError(f"{option} {path}: is {kind}, not a folder; give a new folder or one it wrote before")
     real = path.resolve() if mode is not None and path.is_symlink() else path  # a link: its folder is written
     if mode is not None:  # written into (and, when replaced, renamed: an immutable folder refuses both)
         _probe(real, option, path)
