@@ -12,7 +12,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import pickle
 import shutil
 from pathlib import Path
 
@@ -24,6 +23,7 @@ from pydantic import BaseModel
 from inpipe_design.config import config_hash, load_config
 from inpipe_design.config.resolved import resolved_rows
 from inpipe_design.errors import InfeasibleDesignError
+from inpipe_design.pipeline import codec
 from inpipe_design.pipeline import design as registry
 from inpipe_design.pipeline.cache import StepCache
 from inpipe_design.pipeline.result import StepResult
@@ -413,18 +413,18 @@ def test_corrupt_cache_entries_are_rebuilt(tmp_path, paper_path, monkeypatch):
     calls = _synthetic_chain(monkeypatch)
     cache = StepCache(tmp_path / "steps")
     run_design(load_config(paper_path), cache=cache)
-    entries = sorted((tmp_path / "steps").glob("*.pkl"))
+    entries = sorted((tmp_path / "steps").glob("*.npz"))
     assert len(entries) == 2
-    entries[0].write_bytes(b"not a pickle")
+    entries[0].write_bytes(b"not an entry")
     entries[1].write_bytes(entries[1].read_bytes()[:20])  # truncated
     again = run_design(load_config(paper_path), cache=cache)
     assert calls == {"pipe_area": 2, "spring_rate": 2}
     assert not any(record.cache_hit for record in again.records.values())
     assert again.results["spring_rate"].summary["area_m2"] == pytest.approx(math.pi * (7 * 0.0254) ** 2)
-    for entry in (tmp_path / "steps").glob("*.pkl"):
-        header, _, body = entry.read_bytes().partition(b"\n")  # checksum line, then the pickle
+    for entry in (tmp_path / "steps").glob("*.npz"):
+        header, _, body = entry.read_bytes().partition(b"\n")  # checksum line, then the archive
         assert header.startswith(b"inpipe-step-cache")
-        pickle.loads(body)  # rebuilt, readable again
+        codec.loads(body)  # rebuilt, readable again
     third = run_design(load_config(paper_path), cache=cache)
     assert all(record.cache_hit for record in third.records.values())
 
@@ -439,9 +439,9 @@ def test_no_cache_recomputes_everything(cli, tmp_cache, tmp_path, paper_path, mo
     assert not (tmp_cache / "steps").exists()
 
 
-def test_step_with_unpicklable_payload_is_rerun_when_a_downstream_step_needs_it(tmp_path, paper_path,
+def test_step_with_unencodable_payload_is_rerun_when_a_downstream_step_needs_it(tmp_path, paper_path,
                                                                                monkeypatch):
-    """Synthetic two-step chain: the upstream payload holds a lock (never picklable)."""
+    """Synthetic two-step chain: the upstream payload holds a lock (not data: the cache does not store it)."""
     import threading
 
     calls = {"upstream": 0, "downstream": 0}
@@ -527,15 +527,17 @@ def test_every_step_declares_every_config_key_it_reads(shared_cache, paper_path,
 def test_previous_folder_left_aside_by_a_killed_swap_is_restored(tmp_path):
     """A run killed between the two renames of the fallback swap leaves only ``.<name>.old-*``: the next run,
     even one that fails, puts the previous report back first."""
-    from inpipe_design.report.output import swapped_folder
+    from inpipe_design.report.output import ASIDE_MARKER, swapped_folder
 
-    aside = tmp_path / ".report.old-killed"
+    aside = tmp_path / ".report.old-k1lled00"
     aside.mkdir()
     (aside / "results.json").write_text("previous")
+    (aside / ASIDE_MARKER).write_text("")  # the swap marks the folder it moves aside
     with pytest.raises(RuntimeError), swapped_folder(tmp_path / "report"):
         raise RuntimeError("this run fails too")
     assert (tmp_path / "report" / "results.json").read_text() == "previous"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
+    assert sorted(p.name for p in (tmp_path / "report").iterdir()) == ["results.json"]
 
 
 def test_every_declared_config_key_exists(paper_path):

@@ -6,6 +6,7 @@ kinds, and stores the SI float. Range limits are checked on the SI value and rep
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from typing import Annotated, Any
@@ -23,12 +24,45 @@ MAX_NAME_LENGTH = 100
 NAME_RULE = (f"letters, digits, '_', '-' and '.' (not only dots), at most {MAX_NAME_LENGTH} characters; "
              f"it becomes a file or folder name")
 _NAME = re.compile(r"[A-Za-z0-9_.-]+")
+#: The hidden folders the output writers make next to a target (report/output.py): no design may be named so.
+_WORKING_NAME = re.compile(r"\..+\.(partial|old)-.*|\.staging-.*")
 
 
 class Section(BaseModel):
-    """Base of every config section: unknown keys are errors, values are validated on assignment."""
+    """Base of every config section: unknown keys are errors, values are validated on assignment.
+
+    An assigned value is read as the loaded config holds it (``cfg.robot.mass = 2.6``: an SI float) or as text
+    with a unit (``cfg.robot.mass = "2.6 kg"``); one out of range, of the wrong unit or of the wrong type raises
+    :class:`~inpipe_design.errors.ConfigError` naming the key, and the section keeps its value.
+    """
 
     model_config = ConfigDict(extra="forbid")
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name not in type(self).model_fields:
+            super().__setattr__(name, value)  # private attributes (_sources, _origin) and pydantic's own
+            return
+        from pydantic import ValidationError
+
+        from inpipe_design.errors import ConfigError
+
+        try:
+            checked = _field_adapter(type(self), name).validate_python(value, context={"si": True})
+        except ValidationError as exc:
+            error = exc.errors()[0]
+            message = str(error.get("msg", "not allowed")).removeprefix("Value error, ")
+            raise ConfigError(f"{type(self).__name__}.{name} = {shown_value(value)}: {message}") from None
+        # the field's own checks only: a rule between fields (give target_duration or mission_length) may hold
+        # again after the next assignment; the loader and every step check the whole section
+        super().__setattr__(name, checked)
+
+
+@functools.cache
+def _field_adapter(model: type[BaseModel], name: str) -> Any:
+    from pydantic import TypeAdapter
+
+    field = model.model_fields[name]
+    return TypeAdapter(Annotated[field.annotation, *field.metadata] if field.metadata else field.annotation)
 
 
 def describe_range(kind: str, gt=None, ge=None, lt=None, le=None) -> str:
@@ -54,8 +88,15 @@ def Qty(kind: str, *, gt: float | None = None, ge: float | None = None, lt: floa
     def _validate(value: Any, info: ValidationInfo) -> float:
         # Re-validating an already resolved config (context={"si": True}) takes SI floats as is.
         si_floats = bool(info.context and info.context.get("si"))
+        if si_floats and isinstance(value, str) and _NUMBER.fullmatch(value.strip()):
+            value = plain_number(value)  # YAML reads 2e0 (no dot) as text: in SI mode it is the number 2
         if si_floats and isinstance(value, int | float) and not isinstance(value, bool):
-            number = float(value)
+            try:
+                number = float(value)
+            except OverflowError:  # an int of hundreds of digits
+                raise ValueError("out of float range (at most about 1.8e308)") from None
+            if not math.isfinite(number):  # as for a value with a unit: a design quantity is a finite number
+                raise ValueError(f"not a finite number; give a finite SI value in {DIMENSIONS[kind][1]}")
         else:
             number = parse_quantity(value, kind)
         bad = (
@@ -103,6 +144,9 @@ def _check_name(value: Any) -> str:
         raise ValueError(f"the character {bad!r} is not allowed in a name; use {NAME_RULE}")
     if set(value) == {"."}:
         raise ValueError(f"'{value}' names a folder itself, not a new one; use {NAME_RULE}")
+    if _WORKING_NAME.fullmatch(value):
+        raise ValueError(f"'{value}' has the form of the writers' working folders (.<name>.partial-*, "
+                         f".<name>.old-*, .staging-*); use another name")
     return value
 
 

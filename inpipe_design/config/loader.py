@@ -18,6 +18,7 @@ import difflib
 import hashlib
 import json
 import math
+import os
 import re
 from importlib import resources
 from pathlib import Path
@@ -27,6 +28,7 @@ import yaml
 from pydantic import BaseModel, ValidationError
 
 from inpipe_design.config.fields import shown_value
+from inpipe_design.config.files import special_kind
 from inpipe_design.config.schema import DesignConfig
 from inpipe_design.errors import ConfigError
 
@@ -124,6 +126,9 @@ def _scalar_problem(node: yaml.ScalarNode) -> tuple[str, str] | None:
         digits = sum(c.isdigit() for c in text)
         if digits > MAX_NUMBER_DIGITS:  # never handed to int(): Python refuses more than 4300 digits anyway
             return shown_value(text, 40), f"a number of {digits} digits is out of float range (at most about 1.8e308)"
+    if node.tag in ("tag:yaml.org,2002:int", "tag:yaml.org,2002:float") and ":" in text:
+        # YAML 1.1 reads 1:30 as 90 (base 60): never what a design value means
+        return shown_value(text, 40), "a base-60 number (YAML 1.1 reads 1:30 as 90); write the value in decimal"
     what, construct = _TYPED[node.tag]
     try:
         value = construct(node)
@@ -148,6 +153,7 @@ def _check_tree(root: yaml.Node) -> None:
     """
     size: dict[int, int] = {}
     height: dict[int, int] = {}
+    own_keys: dict[int, set[int]] = {}
     entered: set[int] = set()
     stack: list[tuple[yaml.Node, tuple, bool]] = [(root, (), False)]
     while stack:
@@ -176,12 +182,35 @@ def _check_tree(root: yaml.Node) -> None:
                 raise _LimitError(node.start_mark.line + 1, path, problem[1], problem[0])
             size[key], height[key] = 1, 1
             continue
+        if isinstance(node, yaml.MappingNode):
+            _check_keys(node, path)
+            own_keys[key] = {id(k) for k, _ in node.value}
         entered.add(key)
         stack.append((node, path, True))
         stack.extend((child, sub, False) for child, sub in reversed(children))
-    if size[id(root)] > MAX_YAML_VALUES:
+    # Without aliases the tree is the file itself (its size capped by MAX_FILE_BYTES): only an expansion is capped
+    if size[id(root)] > MAX_YAML_VALUES and size[id(root)] > len(size):
         raise _LimitError(root.start_mark.line + 1, (), f"YAML aliases expand to more than {MAX_YAML_VALUES} values "
                           f"(a design file holds a few hundred); alias expansion is capped")
+    root.inpipe_own_keys = own_keys  # type: ignore[attr-defined]  # merge keys: what each mapping itself gives
+
+
+_KEY_KINDS = {"tag:yaml.org,2002:int": "a whole number", "tag:yaml.org,2002:float": "a number",
+              "tag:yaml.org,2002:bool": "true or false", "tag:yaml.org,2002:null": "null (nothing)",
+              "tag:yaml.org,2002:timestamp": "a date"}
+
+
+def _check_keys(node: yaml.MappingNode, path: tuple) -> None:
+    """Every key is a name: YAML reads an unquoted 1, yes or ~ as a number, a truth value or null."""
+    for key_node, _ in node.value:
+        line = key_node.start_mark.line + 1
+        if not isinstance(key_node, yaml.ScalarNode):
+            raise _LimitError(line, path, "a key is a list or a mapping; keys are names such as 'radius'")
+        kind = _KEY_KINDS.get(key_node.tag)
+        if kind is not None:
+            text = shown_value(str(key_node.value), 40)
+            raise _LimitError(line, path, f"the key {text} reads as {kind}; keys are names: quote it if it is "
+                              f"one (\"{str(key_node.value)[:40]}\": ...)")
 
 
 def _children(node: yaml.Node, path: tuple) -> list[tuple[yaml.Node, tuple]]:
@@ -213,32 +242,42 @@ def _parse_yaml(text: str) -> tuple[Any, yaml.Node | None]:
         loader.dispose()
 
 
-def _compose_lines(node: yaml.Node, prefix: tuple, lines: dict[tuple, int], origin: str = "<yaml>") -> None:
+def _compose_lines(node: yaml.Node, prefix: tuple, lines: dict[tuple, int], origin: str = "<yaml>",
+                   own_keys: dict[int, set[int]] | None = None) -> None:
     """Record the line of every key; a key given twice in one mapping is an error (YAML keeps the last silently).
 
-    Runs after :func:`_check_tree`, so the expanded tree is bounded and has no cycle.
+    Runs after :func:`_check_tree`, so the expanded tree is bounded and has no cycle. ``own_keys`` (the key nodes
+    each mapping itself holds, from :func:`_check_tree`) tells keys a ``<<: *anchor`` merge brought in: the
+    mapping's own key overrides those (a scenario copied with another name), and only its own keys can clash.
     """
     if isinstance(node, yaml.MappingNode):
-        seen: dict[str, int] = {}
+        seen: dict[str, tuple[int, bool]] = {}
+        own = own_keys.get(id(node)) if own_keys is not None else None
         for key_node, value_node in node.value:
             key = (*prefix, str(key_node.value))
             line = key_node.start_mark.line + 1
-            if key[-1] in seen:
+            merged = own is not None and id(key_node) not in own
+            if key[-1] in seen and not merged and not seen[key[-1]][1]:
                 dotted = ".".join(str(p) for p in key)
-                raise ConfigError(f"{origin}:{line}: duplicate key '{dotted}' (first given on line {seen[key[-1]]}); "
-                                  f"give each key once")
-            seen[key[-1]] = line
+                raise ConfigError(f"{origin}:{line}: duplicate key '{dotted}' (first given on line "
+                                  f"{seen[key[-1]][0]}); give each key once")
+            seen[key[-1]] = (line, merged)
             lines[key] = line
-            _compose_lines(value_node, key, lines, origin)
+            _compose_lines(value_node, key, lines, origin, own_keys)
     elif isinstance(node, yaml.SequenceNode):
         for index, item in enumerate(node.value):
-            _compose_lines(item, (*prefix, index), lines, origin)
+            _compose_lines(item, (*prefix, index), lines, origin, own_keys)
 
 
 def _read_text(path: Path) -> str:
     """The file's text, at most :data:`MAX_FILE_BYTES`; ConfigError for what cannot be read."""
     try:
-        with path.open("rb") as handle:
+        # O_NONBLOCK: a FIFO opens at once (no writer needed) and is refused by its type below, never read
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as handle:
+            kind = special_kind(os.fstat(fd).st_mode)
+            if kind is not None:
+                raise ConfigError(f"{path}: is {kind}, not a design file; give a regular file")
             data = handle.read(MAX_FILE_BYTES + 1)
     except FileNotFoundError:
         raise ConfigError(f"{path}: no such design file") from None
@@ -280,7 +319,7 @@ def load_raw(path: str | Path) -> tuple[dict[str, Any], dict[tuple, int]]:
     lines: dict[tuple, int] = {}
     if node is not None:
         try:
-            _compose_lines(node, (), lines, str(path))
+            _compose_lines(node, (), lines, str(path), getattr(node, "inpipe_own_keys", None))
         except RecursionError:
             raise ConfigError(f"{path}: nested too deeply to be a design file") from None
     return data, lines
