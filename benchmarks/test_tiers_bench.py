@@ -68,7 +68,8 @@ def main() -> None:
         _, everyday_count = _run(["--collect-only", "-q", "-m", "not slow"], work, True)
         total = _count(collected.stdout)[0]
         everyday = _count(everyday_count.stdout)[0]
-        print(f"tests: {total}; everyday tier {everyday} ({everyday / total:.1%}, target >= 85 %), slow {total - everyday}")
+        print(f"tests: {total}; everyday tier {everyday} ({everyday / total:.1%}, target >= 85 %), "
+              f"slow {total - everyday}")
         print(f"baseline: collecting every test {collect_s:.1f} s")
         rows = [("everyday tier", ["-m", "not slow", "-q"], 180.0)]
         if not args.skip_whole:

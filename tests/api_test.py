@@ -97,6 +97,7 @@ def test_calc_exports_follow_the_modules():
         calc.no_such_function  # noqa: B018
 
 
+@pytest.mark.slow
 def test_notebook_walkthrough_example_runs(tmp_path, tmp_cache):
     proc = subprocess.run([sys.executable, str(ROOT / "examples" / "notebook_walkthrough.py"), str(tmp_path)],
                           capture_output=True, text=True, timeout=300)

@@ -112,6 +112,7 @@ NOT_FOR_ALGEBRAIC_SWEEPS = ("sympy", "matplotlib", "dask", "scipy.signal", "scip
                             "scipy.stats", "scipy.optimize")
 
 
+@pytest.mark.slow
 def test_a_sweep_of_the_algebraic_steps_loads_no_simulation_or_control_library(tmp_path, paper_path):
     spec = tmp_path / "spec.yaml"
     spec.write_text(f"base: {paper_path}\nsteps: [motor]\ngrid:\n  robot.mass: {{values: ['1.6 kg', '2.4 kg']}}\n",

@@ -129,6 +129,7 @@ def test_help_lists_the_common_options(cli):
         assert option in result.stdout
 
 
+@pytest.mark.slow
 def test_python_dash_m_runs_the_cli(tmp_cache):
     """The default design through the whole chain (traction from the drag step when the config has none)."""
     proc = subprocess.run([sys.executable, "-m", "inpipe_design", "spring", "--json"], capture_output=True,

@@ -175,6 +175,7 @@ def experiments():
     return config, run_cosim(config, done, scenarios=scenarios)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["exp-1", "exp-3", "exp-4"])
 def test_closed_loop_experiments_agree(experiments, name):
     """Both engines bring the body into the +/-2 deg band within the paper's 2 s, MuJoCo at most 0.25 s later
@@ -190,6 +191,7 @@ def test_closed_loop_experiments_agree(experiments, name):
     assert abs(entry["mujoco"] - entry["lagrangian"]) < 0.25
 
 
+@pytest.mark.slow
 def test_experiment_2_what_mujoco_shows(experiments):
     """Experiment 2 (-14, -11) deg: the Lagrangian recovers. With the previous bundled design MuJoCo saturated the
     motors and lost the body within half a second (docs/cosim.md); with the issue-18 design (the nonlinear

@@ -147,6 +147,7 @@ def test_the_library_is_reused_from_the_cache(monkeypatch, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == [first.path.name, first.path.name + ".sha256"]
 
 
+@pytest.mark.slow
 def test_closed_loop_traces_equal_with_both_paths(setup, monkeypatch):
     """The bundled design's closed loop (fixed-step RK4) with the compiled kernels and with the numpy code: the
     kernels agree to round-off (the test above; the wall residuals' numpy code is grouped otherwise, so the arm

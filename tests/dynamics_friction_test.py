@@ -133,6 +133,7 @@ def _energy(model, state, p):
     return 0.5 * qd @ mass @ qd + float(np.sum(0.5 * p.stiffness * (s - p.free_length) ** 2))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("v_reg", [0.01, 0.05])
 def test_free_tilt_motion_loses_the_friction_work(model, v_reg):
     """Open loop, no torques, no wheel damping: without the friction T + V is conserved; with it, T + V falls

@@ -131,6 +131,7 @@ def _compiled(tmp_path, monkeypatch):
     return DynamicModel(load_model()._m, root=tmp_path).compiled_kernels()
 
 
+@pytest.mark.slow
 @needs_cc
 def test_a_library_rebuilt_from_edited_code_is_compiled_again_not_loaded(tmp_path, monkeypatch):
     first = _compiled(tmp_path, monkeypatch)
@@ -142,6 +143,7 @@ def test_a_library_rebuilt_from_edited_code_is_compiled_again_not_loaded(tmp_pat
     assert hashlib.sha256(again.path.read_bytes()).hexdigest() == record  # the compile's own output again
 
 
+@pytest.mark.slow
 @needs_cc
 def test_a_truncated_library_is_compiled_again_not_a_crash(tmp_path, monkeypatch):
     import subprocess

@@ -257,6 +257,7 @@ def test_a_merge_key_copy_of_a_scenario_with_its_own_name_is_accepted(tmp_path, 
         load_config(path)  # the mapping's own keys still may not clash
 
 
+@pytest.mark.slow
 def test_a_large_file_without_aliases_is_not_an_alias_bomb(tmp_path, si_text):
     from inpipe_design.config.loader import MAX_YAML_VALUES, load_raw
 

@@ -37,6 +37,7 @@ def _running(pid: int) -> bool:
     return state not in ("Z", "X")  # a zombie has ended (no one may reap it in a container)
 
 
+@pytest.mark.slow
 def test_pool_workers_end_when_their_parent_is_killed():
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
     child = subprocess.Popen([sys.executable, "-c", _CHILD], stdout=subprocess.PIPE, text=True, env=env)

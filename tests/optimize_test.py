@@ -152,6 +152,7 @@ def test_bad_spec_exits_2_with_one_line(cli, tmp_path, body, words):
     assert "Traceback" not in result.stderr
 
 
+@pytest.mark.slow
 def test_seeded_mixed_run_is_reproducible(cli, tmp_path):
     body = {
         "set": {"robot.traction_per_wheel": "6 N"},

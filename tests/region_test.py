@@ -141,6 +141,7 @@ def expected_class(entry) -> str:
     return "recovered" if entry.passed else "missed_criterion"
 
 
+@pytest.mark.slow
 def test_small_map_matches_single_runs_of_the_same_points(small_map):
     from inpipe_design.config.schema_control import Scenario
     from inpipe_design.pipeline.simulate import build_setup, simulate_scenarios

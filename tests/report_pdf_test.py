@@ -149,14 +149,15 @@ def test_long_table_spans_pages_with_every_row(tmp_path):
 
 
 def test_sheet_shows_infinite_margins_as_inf_not_none():
-    # An infinite gain margin (no phase crossover) is a real result; JSON has no inf, the sheet does.
+    # An infinite gain margin (no phase crossover) is a real result: JSON spells it "inf" (no JSON number is
+    # infinite; NaN stays null, "missing"), the sheet prints inf.
     import numpy as np
 
     from inpipe_design.report.output import to_jsonable
     from inpipe_design.report.pdf import _number
 
     summary = {"gain_margin": np.float64(np.inf), "crossover": [float("nan"), 2.0]}
-    assert to_jsonable(summary) == {"gain_margin": None, "crossover": [None, 2.0]}
+    assert to_jsonable(summary) == {"gain_margin": "inf", "crossover": [None, 2.0]}
     shown = to_jsonable(summary, keep_nonfinite=True)
     assert _number(shown["gain_margin"]) == "inf" and _number(shown["crossover"][0]) == "n/a"
 

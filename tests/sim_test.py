@@ -166,6 +166,7 @@ def test_batch_equals_single_runs():
     np.testing.assert_allclose(both.q[:, 1, 1], one.q[:, 0, 1], atol=1e-4)
 
 
+@pytest.mark.slow
 def test_dynamic_motor_electrics_approach_the_quasi_static_limit():
     # tau_e = L / R_a = 38 us << T_s: the stiff dynamic model (Radau) and the L -> 0 limit must agree.
     import dataclasses

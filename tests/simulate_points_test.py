@@ -74,6 +74,7 @@ def test_stacked_points_equal_the_scalar_step(configs, upstream):
         assert result.summary["integrator"]["stacked_batch_size"] > result.summary["integrator"]["batch_size"]
 
 
+@pytest.mark.slow
 def test_the_points_really_differ(configs, upstream):
     # a stacked loop that mixed up the points' designs would give them the same metrics
     stacked = simulate_points(configs, upstream)
