@@ -20,6 +20,7 @@ from inpipe_design.config.schema import DesignConfig
 from inpipe_design.errors import InpipeError
 from inpipe_design.pipeline.design import run_step, step_spec, steps_with_needs
 from inpipe_design.pipeline.result import StepResult
+from inpipe_design.sim.batch_facts import BATCH_FACTS
 from inpipe_design.sweep.keys import ConfigLeaf, unit_suffix
 from inpipe_design.sweep.points import SweepPoint
 from inpipe_design.verify.margins import Margin, margin_column
@@ -231,6 +232,10 @@ def _record(context: SweepContext, done: dict[str, StepResult], row: dict[str, A
     for step_name, result in done.items():
         outputs: dict[str, Any] = {}
         flatten_summary(step_name, result.summary, outputs)
+        integrator = result.summary.get("integrator") if isinstance(result.summary, dict) else None
+        if isinstance(integrator, dict):  # facts of the batch the point ran in, not of the point
+            for fact in BATCH_FACTS & set(integrator):
+                outputs.pop(f"{step_name}.integrator.{fact}", None)
         if context.record_outputs is None:  # record everything (the default): no pattern to match per key
             row.update({f"output.{k}": v for k, v in outputs.items()})
         else:

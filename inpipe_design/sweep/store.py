@@ -34,13 +34,15 @@ import pandas as pd
 from inpipe_design.errors import ConfigError
 from inpipe_design.verify.margins import MARGIN_COLUMN_PREFIX
 
-__all__ = ["STORE_NAME", "LEGACY_STORE_NAME", "PointStore", "rows_to_frame", "write_results", "row_checksum",
-           "chunk_paths"]
+__all__ = ["STORE_NAME", "LEGACY_STORE_NAME", "SWEEP_MARKER", "PointStore", "rows_to_frame", "write_results",
+           "row_checksum", "chunk_paths"]
 
 #: The store: a folder of Arrow chunks in the sweep's folder.
 STORE_NAME = "points"
 #: The one-file JSON-lines store of earlier versions (read, never written).
 LEGACY_STORE_NAME = "points.jsonl"
+#: The file that marks a folder as a sweep's: a folder of other files is never written into.
+SWEEP_MARKER = ".inpipe-sweep"
 _CHUNK = re.compile(r"(\d{6,})-([0-9a-f]{64})\.arrow")
 #: Schema metadata naming the columns stored as JSON text (values of more than one type, e.g. text and numbers).
 _JSON_COLUMNS = b"inpipe.json_columns"
@@ -172,6 +174,7 @@ class PointStore:
                 expected = "a folder of chunks" if wanted is stat.S_ISDIR else "a plain file"
                 raise ConfigError(f"{path}: is {_kind(mode)}, not a sweep store ({expected}); move it away or give "
                                   f"another --out folder")
+        self._claim_folder()
         self._sequence = 0
         self._written: list[Path] = []
         self._open = False
@@ -179,6 +182,26 @@ class PointStore:
         self.rejected: dict[str, str] = {}
         #: Stored pieces that could not be read at all (a damaged chunk, a legacy line that is not JSON).
         self.unreadable = 0
+
+    def _claim_folder(self) -> None:
+        """Mark the folder as a sweep's; refuse one that holds files of someone else (nothing of theirs is
+        overwritten: results.parquet, results.csv and the figures would be)."""
+        marker = self.folder / SWEEP_MARKER
+        if marker.is_file():
+            return
+        try:
+            entries = [entry.name for entry in os.scandir(self.folder)]
+        except OSError as exc:
+            raise ConfigError(f"{self.folder}: cannot read the sweep folder ({exc.strerror or exc})") from None
+        ours = STORE_NAME in entries or LEGACY_STORE_NAME in entries  # a sweep's folder, of this or earlier versions
+        if entries and not ours:
+            raise ConfigError(f"--out {self.folder}: not a sweep folder (it holds {len(entries)} file(s) the sweep "
+                              f"did not write, e.g. {sorted(entries)[0]!r}): give a new or empty folder")
+        try:
+            marker.write_text("written by inpipe sweep: results and the point store of one sweep\n",
+                              encoding="utf-8")
+        except OSError as exc:
+            raise ConfigError(f"{self.folder}: cannot write the sweep folder ({exc.strerror or exc})") from None
 
     def load(self) -> dict[str, dict[str, Any]]:
         """Rows already finished that pass their checks, by point id (the last valid row of an id wins)."""
