@@ -354,5 +354,8 @@ def test_fuzz_cli_spring_with_a_design_file_one_value_replaced(tmp_path_factory,
     assert {p for p in _tree(work) if p != "out" and not p.startswith(f"out{os.sep}")} == before
     if proc.returncode == 2:
         lines = proc.stderr.strip().splitlines()
-        assert len(lines) == 1 and lines[0].startswith(f"error: {design}"), proc.stderr
+        # a value the file cannot hold names the file (and its line); a section set to nothing, which the file may
+        # hold, is named by the step that needs it ("drag: section missing; give ...")
+        assert len(lines) == 1, proc.stderr
+        assert lines[0].startswith((f"error: {design}", f"error: {path[0]}: section missing")), proc.stderr
         assert not any(word in lines[0] for word in INTERNAL)
