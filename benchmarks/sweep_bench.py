@@ -2,7 +2,7 @@
 
 Three workloads:
 
-* ``batch`` (issue 14 item 2): a 10,000-point grid sweep of drag + spring + battery + motor, serial, on the batched
+* ``batch``: a 10,000-point grid sweep of drag + spring + battery + motor, serial, on the batched
   steps, as a ratio to the wall time of ``python -c "import numpy, scipy, pandas"`` measured in the same run
   (target <= 10x), the batch vs scalar per-point speed-up (the scalar path on a sample of the points), and the
   output floor: what the start-up, the store and the results files of as many rows cost with no step computed;
@@ -10,7 +10,7 @@ Three workloads:
   also extrapolates (or with ``--full`` runs) the 10,000-point sweep;
 * ``design``: every registered step (with the simulation once it is registered), a small Monte Carlo
   on the initial tilt; skipped when no simulation step is registered yet;
-* ``stacked`` (issue 14 item 3, ``--only-stacked``): a 64-point Monte Carlo of the full design including the
+* ``stacked`` (``--only-stacked``): a 64-point Monte Carlo of the full design including the
   simulation (friction, mass, spring stiffness and the initial tilt drawn, one 10 s scenario a point), serial, as a
   ratio to a 1-point sweep of the same spec in the same run (target <= 8x): the points' runs integrate together
   in stacked closed loops (``pipeline.simulate_points``); ``--stacked-scalar`` also times the 64 points one at a
@@ -118,9 +118,10 @@ def _counting_fallbacks():
 
 def _output_floor(points: int, sample: int = 250) -> dict[str, float]:
     """What the sweep's output alone costs for ``points`` rows, with no step computed: the package's start-up in a
-    fresh interpreter, then (in this process) storing the rows (one checksummed JSON line each, in chunks of 250
-    as the runner does), making the DataFrame and writing results.parquet and results.csv. The rows are those of a
-    real ``sample``-point sweep of the same spec (about 300 columns), repeated with new point ids."""
+    fresh interpreter, then (in this process) storing the rows (Arrow chunks of 250 rows named by their checksum, as
+    the runner writes them), making the DataFrame and writing results.parquet (the CSV, written only on request, is
+    timed beside it). The rows are those of a real ``sample``-point sweep of the same spec (about 300 columns),
+    repeated with new point ids."""
     from inpipe_design.sweep.store import PointStore, rows_to_frame, write_results
 
     start = time.perf_counter()
@@ -135,14 +136,17 @@ def _output_floor(points: int, sample: int = 250) -> dict[str, float]:
         with PointStore(folder / "store") as store:
             for first in range(0, points, 250):
                 store.append(rows[first:first + 250])
-        times["store (checksummed JSON lines)"] = time.perf_counter() - start
+        times["store (Arrow chunks)"] = time.perf_counter() - start
         start = time.perf_counter()
         frame = rows_to_frame(rows)
         times["rows -> DataFrame"] = time.perf_counter() - start
         start = time.perf_counter()
         write_results(frame, folder / "store")
-        times["results.parquet + results.csv"] = time.perf_counter() - start
+        times["results.parquet"] = time.perf_counter() - start
+        start = time.perf_counter()
+        frame.to_csv(folder / "results.csv", index=False)
         times["columns"] = frame.shape[1]
+        times["(not counted) results.csv with --csv"] = time.perf_counter() - start
         return times
     finally:
         shutil.rmtree(folder, ignore_errors=True)
@@ -173,7 +177,7 @@ def _batch_bench(points: int, scalar_points: int) -> dict[str, float]:
           f"(wall: {wall / evaluated * 1e3:.3f} ms vs {s_wall / s_points * 1e3:.3f} ms, "
           f"{(s_wall / s_points) / (wall / evaluated):.1f}x)")
     columns = floor.pop("columns")
-    total = sum(floor.values())
+    total = sum(seconds for name, seconds in floor.items() if not name.startswith("(not counted)"))
     print(f"  the output alone, no step computed ({evaluated} rows x {columns} columns): {total:.2f} s = "
           f"{total / base_wall:.1f}x the baseline ({total / wall:.0%} of the sweep)")
     for name, seconds in floor.items():

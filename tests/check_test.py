@@ -48,7 +48,9 @@ def _cases(suite: ET.Element) -> dict[str, ET.Element]:
 
 
 @pytest.mark.slow
-def test_paper_design_passes_with_one_junit_case_per_margin(cli, tmp_path, paper_path, monkeypatch):
+def test_paper_design_passes_with_one_junit_case_per_margin(paper_design_run, cli, tmp_path, paper_path, monkeypatch):
+    # paper_design_run first: the check reads the bundled design's chain from the shared step cache (a check stores
+    # its steps without figures, which a later design run would have to compute again)
     monkeypatch.chdir(tmp_path)
     junit = tmp_path / "out" / "junit.xml"
     result = cli("check", paper_path, "--junit", junit)

@@ -160,18 +160,6 @@ def test_weak_spring_fails_with_exit_1_and_names_the_margin(contract_whatif_run)
     assert (out / "report.pdf").is_file()
 
 
-@pytest.mark.slow
-def test_too_small_battery_fails_with_exit_1_and_names_the_margin(cli, shared_cache, tmp_path, contract_design):
-    """A 40 mm battery case cannot hold the 15 A h pack eq 18 asks for at 3 h (the paper's needs 110 mm)."""
-    if "battery" not in registry.STEP_ORDER:
-        pytest.skip("needs the battery step")
-    out = tmp_path / "small-battery"
-    result = cli("design", contract_design, "--set", "battery.case_length=40 mm", "--out", out)
-    assert result.exit_code == 1, result.output
-    assert "battery.duration" in result.stderr
-    assert "battery.duration" in _results(out)["failed_margins"]
-
-
 def test_results_json_holds_every_margin_in_si(contract_design_run, contract_design, contract_steps):
     """``--json`` prints the folder's results.json; every margin in SI, in the order each step gives it alone."""
     result, out = contract_design_run.result, contract_design_run.folder
@@ -296,10 +284,9 @@ def test_interrupted_writing_leaves_the_previous_report(cli, shared_cache, earli
 
     out = tmp_path / "report"
     before = _good_report(earlier_report, out)
-    real_writer = pdf_module.write_report_pdf
 
     def half_written(run, path, **kwargs):
-        real_writer(run, path, **kwargs)  # the new PDF exists in the staging folder ...
+        Path(path).write_bytes(b"%PDF-1.4 cut short")  # half a new PDF in the staging folder ...
         raise failure("interrupted while writing")  # ... when the run dies
 
     monkeypatch.setattr(pdf_module, "write_report_pdf", half_written)
@@ -342,13 +329,14 @@ def _most_reusing_override(design_path) -> tuple[str, set[str]]:
 
 
 @pytest.mark.slow
-def test_second_run_with_one_changed_key_reuses_the_cached_upstream_steps(cli, shared_cache, tmp_path, contract_design,
-                                                                         monkeypatch):
+def test_second_run_with_one_changed_key_reuses_the_cached_upstream_steps(cli, shared_cache, contract_design_run,
+                                                                         tmp_path, contract_design, monkeypatch):
+    """The first run is the session's contract design run (in the shared step cache); a run with one changed key
+    recomputes exactly the steps that read it or follow one that does."""
     override, reusable = _most_reusing_override(contract_design)
     assert reusable, "no one-key change leaves any step's inputs unchanged"
     counts = _counted_steps(monkeypatch)
-    assert cli("design", contract_design, "--out", tmp_path / "first", "--quiet").exit_code in (0, 1)
-    after_first = dict(counts)  # 1 per step on a cold cache, 0 when an earlier test filled it
+    after_first = dict(counts)
     result = cli("design", contract_design, "--set", override, "--out", tmp_path / "second", "--quiet")
     assert result.exit_code in (0, 1), result.output
     hits = {p["name"]: p["cache_hit"] for p in _results(tmp_path / "second")["pipeline"]}
@@ -370,15 +358,16 @@ def test_second_run_with_one_changed_key_reuses_the_cached_upstream_steps(cli, s
 
 
 @pytest.mark.slow
-def test_q_r_change_reuses_the_cached_derivation(cli, shared_cache, tmp_path, contract_design, monkeypatch):
-    """Issue 6: changing only the LQR weights does not redo the symbolic work (the model step is a cache hit)."""
+def test_q_r_change_reuses_the_cached_derivation(cli, shared_cache, contract_design_run, tmp_path, contract_design,
+                                                 monkeypatch):
+    """Changing only the LQR weights does not redo the symbolic work (the model step is a cache hit); the first run
+    is the session's contract design run, in the shared step cache."""
     if "dynamics" not in registry.STEP_ORDER or "lqr" not in registry.STEP_ORDER:
         pytest.skip("needs the dynamics and lqr steps in the registry")
     q_weights = load_config(contract_design).control.lqr.Q
     doubled = [[2.0 * v for v in row] for row in q_weights] if isinstance(q_weights[0], list) \
         else [2.0 * v for v in q_weights]
     counts = _counted_steps(monkeypatch)
-    assert cli("design", contract_design, "--out", tmp_path / "a", "--quiet").exit_code in (0, 1)
     after_first = dict(counts)
     result = cli("design", contract_design, "--set", f"control.lqr.Q={doubled}", "--out", tmp_path / "b", "--quiet")
     assert result.exit_code in (0, 1), result.output

@@ -126,8 +126,8 @@ def test_an_unknown_mission_node_is_bad_input(mission_yaml, cache):
 
 
 @pytest.mark.slow
-def test_inpipe_check_gates_the_mission(mission_yaml, tmp_path, monkeypatch):
-    monkeypatch.setenv("INPIPE_CACHE_DIR", str(tmp_path / "cache"))
+def test_inpipe_check_gates_the_mission(mission_yaml, shared_cache, paper_design_run):
+    # the session's shared step cache holds the bundled design's chain: only the network step is computed here
     result = CliRunner().invoke(app, ["check", str(mission_yaml), "--set", "mission.min_coverage=0.5", "--json",
                                       "--quiet"])
     assert result.exit_code == 1, result.stderr

@@ -17,7 +17,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import matplotlib
-from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.figure import Figure
 from matplotlib.image import BboxImage, imread
 from matplotlib.layout_engine import ConstrainedLayoutEngine
@@ -25,6 +24,7 @@ from matplotlib.transforms import Bbox, TransformedBbox
 
 from inpipe_design.plots.output import figure_from_bytes
 from inpipe_design.report.output import to_jsonable
+from inpipe_design.report.pages import PageList, write_pages
 from inpipe_design.report.sheet import A4_LANDSCAPE, PDF_FONTS, Column, SheetWriter, core_font_text
 from inpipe_design.version import __version__
 
@@ -244,7 +244,7 @@ def _calculation_sheet(sheet: SheetWriter, run: DesignRun) -> None:
             sheet.gap(0.5)
 
 
-def _figure_pages(pdf: PdfPages, run: DesignRun, footer: str, first_page: int,
+def _figure_pages(pdf: PageList, run: DesignRun, footer: str, first_page: int,
                   figure_files: dict[tuple[str, str], str] | None) -> list[str]:
     headings = []
     number = 0
@@ -333,7 +333,8 @@ def write_report_pdf(run: DesignRun, path: Path, *,
         "Keywords": f"config_hash={run.config_hash}",
         "Creator": f"inpipe-design {__version__}",
     }
-    with matplotlib.rc_context(PDF_FONTS), PdfPages(Path(path), metadata=metadata) as pdf:
+    pdf = PageList()  # the pages are placed first, then drawn (report.pages: on several cores where it is safe)
+    with matplotlib.rc_context(PDF_FONTS):
         sheet = SheetWriter(pdf, footer)
         _cover(sheet, run)
         _margins(sheet, run)
@@ -345,4 +346,5 @@ def write_report_pdf(run: DesignRun, path: Path, *,
         _inputs(inputs, run)
         inputs.flush()
         headings += inputs.headings
+    write_pages(pdf.pages, Path(path), metadata)
     return headings

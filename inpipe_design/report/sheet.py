@@ -64,7 +64,7 @@ class Column:
 
 
 class SheetWriter:
-    """Flowing monospace text on portrait A4 pages saved into a ``PdfPages``."""
+    """Flowing monospace text on portrait A4 pages saved into a ``PdfPages`` (or a ``report.pages.PageList``)."""
 
     def __init__(self, pdf: PdfPages, footer: str, *, size: float = 7.5, first_page_number: int = 1):
         self.pdf = pdf
