@@ -72,6 +72,7 @@ def test_lqr_bad_weights_are_bad_input(cli, paper_path):
     assert "control.lqr.R" in result.stderr
 
 
+@pytest.mark.slow
 def test_simulate_adhoc_json_with_trace(cli, paper_path):
     # frictionless model: with the lateral wheel friction this tilt only creeps back (docs/model.md, section 7b)
     result = cli("simulate", paper_path, "--phi0", "-4 deg", "--psi0", "-3 deg", "--velocity", "0.1 m/s",

@@ -476,6 +476,7 @@ def _model_paths(node, path: str, paths: dict[int, str], classes: set[type]) -> 
             _model_paths(value, f"{path}.{index}", paths, classes)
 
 
+@pytest.mark.slow
 def test_every_step_declares_every_config_key_it_reads(shared_cache, paper_path, tmp_path):
     """A key a step reads but leaves out of its ``config_keys`` would serve a stale cached result (or figure)
     after the user changes it: record every config field each step and its figures read; check it is declared."""

@@ -147,6 +147,7 @@ def _assert_plain_set_message(message: str) -> None:
         assert len(line) < 700, message
 
 
+@pytest.mark.slow
 @FAST
 @given(path=set_paths, value=set_values)
 def test_fuzz_set_overrides_load_or_give_a_plain_config_error(path, value):
@@ -203,6 +204,7 @@ def yaml_documents(draw) -> str:
     return draw(st.text(alphabet="&*!|>{}[],:#'\"%@`- \nabc01.\t", max_size=200))  # YAML-ish noise
 
 
+@pytest.mark.slow
 @MEDIUM
 @given(document=yaml_documents())
 def test_fuzz_yaml_files_load_or_give_a_located_config_error(tmp_path_factory, document):

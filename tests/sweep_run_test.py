@@ -99,6 +99,7 @@ def test_infeasible_point_is_recorded_and_the_rest_completes(tmp_path):
     assert pd.isna(negative["output.spring.stiffness_required_N_per_m"])
 
 
+@pytest.mark.slow
 def test_montecarlo_sweep_rows_and_report(tmp_path, cli):
     spec = tmp_path / "mc.yaml"
     spec.write_text(textwrap.dedent("""
@@ -136,6 +137,7 @@ def test_montecarlo_sweep_rows_and_report(tmp_path, cli):
     assert "drivers" in document["robustness"] and "worst_cases" in document["robustness"]
 
 
+@pytest.mark.slow
 def test_grid_figures_written(tmp_path, cli):
     spec = tmp_path / "grid.yaml"
     spec.write_text(textwrap.dedent(GRID), encoding="utf-8")
